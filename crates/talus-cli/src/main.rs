@@ -1,0 +1,2 @@
+//! The `talus` binary: parse, dispatch, report.
+fn main() {}

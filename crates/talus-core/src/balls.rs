@@ -1,0 +1,220 @@
+//! Ball storage: struct of arrays, one entry per ball, indexed by position in the arrays.
+//!
+//! Balls carry a permanent `id` so that monitors and output survive spatial reordering.
+
+use crate::math::{Dim, Vector};
+
+/// Per-degree-of-freedom fixity bits: bit k (k < N) fixes translation k, bit N + k fixes
+/// rotation k. A fixed degree of freedom keeps its (prescribed) velocity.
+pub type Fixity = u8;
+
+#[derive(Clone, Debug)]
+pub struct Balls<D: Dim> {
+    pub id: Vec<u32>,
+    /// Centre position [m].
+    pub pos: Vec<D::Vector>,
+    /// Velocity [m/s].
+    pub vel: Vec<D::Vector>,
+    /// Angular velocity [rad/s].
+    pub spin: Vec<D::Ang>,
+    /// Radius [m].
+    pub radius: Vec<f64>,
+    /// Density [kg/m³].
+    pub density: Vec<f64>,
+    /// Mass [kg] (2D: disc of unit thickness).
+    pub mass: Vec<f64>,
+    /// Moment of inertia [kg·m²].
+    pub inertia: Vec<f64>,
+    /// Material index into the contact table.
+    pub material: Vec<u16>,
+    /// User group (layers, regions).
+    pub group: Vec<u16>,
+    pub fixity: Vec<Fixity>,
+    /// Local (Cundall) damping coefficient α per ball.
+    pub damp: Vec<f64>,
+    /// Accumulated displacement since the last reset [m].
+    pub disp: Vec<D::Vector>,
+    /// Applied (external) force [N], added each cycle.
+    pub applied_force: Vec<D::Vector>,
+    // Working arrays of the cycle.
+    pub(crate) force: Vec<D::Vector>,
+    pub(crate) moment: Vec<D::Ang>,
+    /// Damped acceleration of the last force evaluation (used by the two half kicks).
+    pub(crate) acc: Vec<D::Vector>,
+    pub(crate) ang_acc: Vec<D::Ang>,
+    /// Sum of the magnitudes of all forces on the ball (for equilibrium ratios).
+    pub(crate) force_mag: Vec<f64>,
+    pub(crate) next_id: u32,
+}
+
+impl<D: Dim> Default for Balls<D> {
+    fn default() -> Self {
+        Self {
+            id: vec![],
+            pos: vec![],
+            vel: vec![],
+            spin: vec![],
+            radius: vec![],
+            density: vec![],
+            mass: vec![],
+            inertia: vec![],
+            material: vec![],
+            group: vec![],
+            fixity: vec![],
+            damp: vec![],
+            disp: vec![],
+            applied_force: vec![],
+            force: vec![],
+            moment: vec![],
+            acc: vec![],
+            ang_acc: vec![],
+            force_mag: vec![],
+            next_id: 0,
+        }
+    }
+}
+
+impl<D: Dim> Balls<D> {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Add a ball; mass and inertia follow from density and radius (2D: disc of unit thickness).
+    /// Returns its id.
+    pub fn add(&mut self, pos: D::Vector, radius: f64, density: f64, material: u16) -> u32 {
+        assert!(radius > 0.0 && radius.is_finite(), "ball radius must be positive");
+        let m = density * D::ball_volume(radius);
+        let id = self.next_id;
+        self.next_id += 1;
+        self.id.push(id);
+        self.pos.push(pos);
+        self.vel.push(D::Vector::ZERO);
+        self.spin.push(D::Ang::ZERO);
+        self.radius.push(radius);
+        self.density.push(density);
+        self.mass.push(m);
+        self.inertia.push(D::INERTIA_FACTOR * m * radius * radius);
+        self.material.push(material);
+        self.group.push(0);
+        self.fixity.push(0);
+        self.damp.push(0.0);
+        self.disp.push(D::Vector::ZERO);
+        self.applied_force.push(D::Vector::ZERO);
+        self.force.push(D::Vector::ZERO);
+        self.moment.push(D::Ang::ZERO);
+        self.acc.push(D::Vector::ZERO);
+        self.ang_acc.push(D::Ang::ZERO);
+        self.force_mag.push(0.0);
+        id
+    }
+
+    /// Set the radius and update mass and inertia from the density.
+    pub fn set_radius(&mut self, i: usize, r: f64) {
+        self.radius[i] = r;
+        self.mass[i] = self.density[i] * D::ball_volume(r);
+        self.inertia[i] = D::INERTIA_FACTOR * self.mass[i] * r * r;
+    }
+
+    /// Index of the ball with permanent id `id` (linear search; build a map for many look-ups).
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.id.iter().position(|&x| x == id)
+    }
+
+    /// Fix or free translational degree of freedom `k`.
+    pub fn fix_translation(&mut self, i: usize, k: usize, fixed: bool) {
+        let bit = 1u8 << k;
+        if fixed {
+            self.fixity[i] |= bit
+        } else {
+            self.fixity[i] &= !bit
+        }
+    }
+
+    /// Fix or free rotational degree of freedom `k` (2D: k = 0 is the only rotation).
+    pub fn fix_rotation(&mut self, i: usize, k: usize, fixed: bool) {
+        let bit = 1u8 << (D::N + k);
+        if fixed {
+            self.fixity[i] |= bit
+        } else {
+            self.fixity[i] &= !bit
+        }
+    }
+
+    /// Contact force + moment sum of the last cycle (unbalanced, before damping) [N].
+    pub fn last_force(&self, i: usize) -> D::Vector {
+        self.force[i]
+    }
+    pub fn last_moment(&self, i: usize) -> D::Ang {
+        self.moment[i]
+    }
+
+    /// Remove balls for which `keep` is false; returns the number removed. Contacts must be
+    /// rebuilt afterwards (the world does this).
+    pub(crate) fn retain(&mut self, keep: &[bool]) -> usize {
+        fn filt<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                let r = keep[k];
+                k += 1;
+                r
+            });
+        }
+        let before = self.len();
+        filt(&mut self.id, keep);
+        filt(&mut self.pos, keep);
+        filt(&mut self.vel, keep);
+        filt(&mut self.spin, keep);
+        filt(&mut self.radius, keep);
+        filt(&mut self.density, keep);
+        filt(&mut self.mass, keep);
+        filt(&mut self.inertia, keep);
+        filt(&mut self.material, keep);
+        filt(&mut self.group, keep);
+        filt(&mut self.fixity, keep);
+        filt(&mut self.damp, keep);
+        filt(&mut self.disp, keep);
+        filt(&mut self.applied_force, keep);
+        filt(&mut self.force, keep);
+        filt(&mut self.moment, keep);
+        filt(&mut self.acc, keep);
+        filt(&mut self.ang_acc, keep);
+        filt(&mut self.force_mag, keep);
+        before - self.len()
+    }
+
+    /// Translational kinetic energy Σ½mv² [J].
+    pub fn kinetic_energy_translational(&self) -> f64 {
+        let idx: Vec<usize> = (0..self.len()).collect();
+        crate::math::det_sum(&idx, |&i| 0.5 * self.mass[i] * self.vel[i].norm2())
+    }
+
+    /// Rotational kinetic energy Σ½Iω² [J].
+    pub fn kinetic_energy_rotational(&self) -> f64 {
+        let idx: Vec<usize> = (0..self.len()).collect();
+        crate::math::det_sum(&idx, |&i| 0.5 * self.inertia[i] * self.spin[i].norm2())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{D2, D3};
+    use glam::{DVec2, DVec3};
+
+    #[test]
+    fn disc_and_sphere_mass_and_inertia() {
+        let mut b2 = Balls::<D2>::default();
+        b2.add(DVec2::ZERO, 0.5, 2000.0, 0);
+        let m = 2000.0 * std::f64::consts::PI * 0.25;
+        assert!((b2.mass[0] - m).abs() < 1e-12 * m);
+        assert!((b2.inertia[0] - 0.5 * m * 0.25).abs() < 1e-12 * m);
+        let mut b3 = Balls::<D3>::default();
+        b3.add(DVec3::ZERO, 0.005, 2500.0, 0);
+        // The peers' sphere: m = 1.309e-3 kg.
+        assert!((b3.mass[0] - 1.309e-3).abs() < 1e-6);
+        assert!((b3.inertia[0] - 0.4 * b3.mass[0] * 0.005f64.powi(2)).abs() < 1e-18);
+    }
+}

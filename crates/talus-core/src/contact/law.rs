@@ -1,0 +1,278 @@
+//! The force–displacement law: one contact, one cycle (MODELS.md §0–2, §7–8).
+//!
+//! Conventions: piece 1 is the first ball (or the ball of a ball–facet contact), piece 2 the
+//! other ball or the facet; n̂ points from 1 to 2. The returned force acts on piece 2 and is
+//! `F_n n̂ + F_s` with F_n positive in compression (it pushes 2 away from 1); piece 1 receives
+//! the opposite. Shear forces are stored in global coordinates and rotated into the new contact
+//! plane each cycle (MODELS.md §0.1).
+
+use super::model::{ContactModel, DashpotCoefficients, FrictionBasis, LinMode, NormalLaw, Stiffness};
+use crate::math::{Dim, Vector};
+
+/// Contact is active (touching) this cycle.
+pub const ACTIVE: u8 = 1;
+/// The shear spring slid this cycle.
+pub const SLIDING: u8 = 2;
+/// The rolling spring slid this cycle.
+pub const ROLL_SLIP: u8 = 4;
+
+/// Bond slot value meaning "no bond".
+pub const NO_BOND: u32 = u32::MAX;
+
+/// What a contact remembers between cycles (and across neighbour-list rebuilds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactHistory<D: Dim> {
+    /// Shear spring force [N], global coordinates, in the contact plane.
+    pub fs: D::Vector,
+    /// Rolling-resistance moment [N·m].
+    pub mr: D::Ang,
+    /// Contact normal of the last active cycle (zero when it was not active).
+    pub n: D::Vector,
+    /// Elastic normal force of the last cycle [N] (compression positive).
+    pub fn_el: f64,
+    pub flags: u8,
+    /// Index of a bond in the world's bond store, or [`NO_BOND`].
+    pub bond: u32,
+}
+
+impl<D: Dim> Default for ContactHistory<D> {
+    fn default() -> Self {
+        ContactHistory {
+            fs: D::Vector::ZERO,
+            mr: D::Ang::ZERO,
+            n: D::Vector::ZERO,
+            fn_el: 0.0,
+            flags: 0,
+            bond: NO_BOND,
+        }
+    }
+}
+
+impl<D: Dim> ContactHistory<D> {
+    #[inline]
+    pub fn is_active(&self) -> bool {
+        self.flags & ACTIVE != 0
+    }
+    #[inline]
+    pub fn is_sliding(&self) -> bool {
+        self.flags & SLIDING != 0
+    }
+    /// Whether the history carries anything worth keeping across a rebuild.
+    #[inline]
+    pub fn is_fresh(&self) -> bool {
+        self.flags == 0 && self.bond == NO_BOND
+    }
+}
+
+/// The geometry and kinematics of one contact this cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct PairState<D: Dim> {
+    /// Unit normal from piece 1 to piece 2.
+    pub n: D::Vector,
+    /// Contact gap g_c [m]: negative when overlapping.
+    pub gap: f64,
+    /// Radius of piece 1 [m].
+    pub r1: f64,
+    /// Radius of piece 2 [m]; `f64::INFINITY` for a facet (zero curvature).
+    pub r2: f64,
+    /// Inertial mass of the contact m1m2/(m1+m2), or the ball mass against a wall [kg].
+    pub mass: f64,
+    /// Relative velocity of 2 with respect to 1 at the contact point [m/s].
+    pub vc: D::Vector,
+    /// Relative angular velocity ω2 − ω1 [rad/s].
+    pub dw: D::Ang,
+    /// Mean spin about the normal, ½(ω1+ω2)·n̂, turning the contact frame [rad/s].
+    pub spin_n: f64,
+}
+
+/// The result of one cycle of one contact.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContactOutput<D: Dim> {
+    /// Force on piece 2 [N] (piece 1 receives −f).
+    pub f: D::Vector,
+    /// Internal moment on piece 2 [N·m] (piece 1 receives −m).
+    pub m: D::Ang,
+    /// Energy dissipated this cycle by slip (shear and rolling) [J].
+    pub e_slip: f64,
+    /// Energy dissipated this cycle by dashpots [J].
+    pub e_dash: f64,
+    /// Elastic energy stored in the contact after the cycle [J].
+    pub e_strain: f64,
+}
+
+/// Effective radius for the Hertz law and rolling resistance: R1R2/(R1+R2), or R1 for a facet.
+#[inline]
+pub fn effective_radius(r1: f64, r2: f64) -> f64 {
+    if r2.is_finite() {
+        r1 * r2 / (r1 + r2)
+    } else {
+        r1
+    }
+}
+
+/// Linear stiffnesses (k_n, k_s) [N/m] of a contact between radii r1, r2 (r2 = ∞ for a facet).
+#[inline]
+pub fn linear_stiffness<D: Dim>(s: &Stiffness, r1: f64, r2: f64) -> (f64, f64) {
+    match *s {
+        Stiffness::Direct { kn, ks } => (kn, ks),
+        Stiffness::Deformability { emod, kratio } => {
+            let (r, l) = if r2.is_finite() { (r1.min(r2), r1 + r2) } else { (r1, r1) };
+            let kn = D::contact_area(r) * emod / l;
+            (kn, kn / kratio)
+        }
+    }
+}
+
+/// Normal and shear (tangent) stiffness of an active contact at overlap δ > 0, for the
+/// timestep estimate.
+#[inline]
+pub fn tangent_stiffness<D: Dim>(m: &ContactModel, r1: f64, r2: f64, overlap: f64) -> (f64, f64) {
+    match m.normal {
+        NormalLaw::Linear(ref s) => linear_stiffness::<D>(s, r1, r2),
+        NormalLaw::Hertz { e_star, g_star } => {
+            let sq = (effective_radius(r1, r2) * overlap.max(0.0)).sqrt();
+            (2.0 * e_star * sq, 8.0 * g_star * sq)
+        }
+    }
+}
+
+/// One cycle of the contact law. Updates `h` and returns the forces. `dt` [s].
+/// With `energy`, also returns the dissipated and stored energies.
+#[inline]
+pub fn evaluate<D: Dim>(
+    m: &ContactModel,
+    p: &PairState<D>,
+    h: &mut ContactHistory<D>,
+    dt: f64,
+    energy: bool,
+) -> ContactOutput<D> {
+    let overlap = -p.gap;
+    if overlap < 0.0 {
+        // Not touching: the linear and Hertz parts carry nothing and forget their history.
+        let bond = h.bond;
+        *h = ContactHistory { bond, ..Default::default() };
+        return ContactOutput::default();
+    }
+    let n = p.n;
+    let was_active = h.is_active();
+    if was_active {
+        let twist = p.spin_n * dt;
+        h.fs = D::rotate_tangent(h.fs, h.n, n, twist);
+        if m.rolling_friction > 0.0 {
+            h.mr = D::bend(D::rotate_ang(h.mr, h.n, n, twist), n);
+        }
+    } else {
+        h.fs = D::Vector::ZERO;
+        h.mr = D::Ang::ZERO;
+        h.fn_el = 0.0;
+    }
+    let vn = p.vc.dot(n);
+    let ddn = -vn * dt; // normal displacement increment, positive when approaching
+    let dds = (p.vc - n * vn) * dt; // shear displacement increment of 2 w.r.t. 1
+    // PFC activation correction: only the part of the step spent in contact counts.
+    let c = if !was_active && m.activation_correction && ddn > 0.0 {
+        (overlap / ddn).min(1.0)
+    } else {
+        1.0
+    };
+
+    let (fn_el, kn, ks) = match m.normal {
+        NormalLaw::Linear(ref s) => {
+            let (kn, ks) = linear_stiffness::<D>(s, p.r1, p.r2);
+            let f = match m.lin_mode {
+                LinMode::Absolute => kn * overlap,
+                LinMode::Incremental => h.fn_el + kn * c * ddn,
+            };
+            (f.max(0.0), kn, ks)
+        }
+        NormalLaw::Hertz { e_star, g_star } => {
+            let sq = (effective_radius(p.r1, p.r2) * overlap).sqrt();
+            (4.0 / 3.0 * e_star * sq * overlap, 2.0 * e_star * sq, 8.0 * g_star * sq)
+        }
+    };
+
+    let fs_old = h.fs;
+    let fs_trial = fs_old - dds * (ks * c);
+
+    // Dashpots: recomputed from scratch each cycle.
+    let (cn, cs) = match m.dashpot.coefficients {
+        DashpotCoefficients::None => (0.0, 0.0),
+        DashpotCoefficients::Absolute { normal, shear } => (normal, shear),
+        DashpotCoefficients::Ratio { normal, shear } => {
+            (2.0 * normal * (p.mass * kn).sqrt(), 2.0 * shear * (p.mass * ks).sqrt())
+        }
+    };
+    let mut fdn = -cn * vn;
+    if m.dashpot.normal_no_tension && fn_el + fdn < 0.0 {
+        fdn = -fn_el;
+    }
+    let mut fds = if cs > 0.0 { (p.vc - n * vn) * (-cs) } else { D::Vector::ZERO };
+
+    // Coulomb slip.
+    let fn_lim = match m.friction_basis {
+        FrictionBasis::Elastic => fn_el,
+        FrictionBasis::Total => fn_el + fdn,
+    };
+    let fs_max = m.friction * fn_lim.max(0.0);
+    let t2 = fs_trial.norm2();
+    let mut flags = ACTIVE;
+    let fs = if t2 > fs_max * fs_max {
+        flags |= SLIDING;
+        if m.dashpot.shear_slip_limited {
+            fds = D::Vector::ZERO;
+        }
+        if t2 > 0.0 {
+            fs_trial * (fs_max / t2.sqrt())
+        } else {
+            fs_trial
+        }
+    } else {
+        fs_trial
+    };
+
+    // Rolling resistance (rrlinear): bend part only, limited by μ_r R̄ F_n.
+    let mut mr = D::Ang::ZERO;
+    let mut e_roll = 0.0;
+    let mut e_roll_strain = 0.0;
+    if m.rolling_friction > 0.0 && ks > 0.0 {
+        let rbar = effective_radius(p.r1, p.r2);
+        let kr = ks * rbar * rbar;
+        let dth = D::bend(p.dw, n) * (dt * c);
+        let mr_old = h.mr;
+        let trial = mr_old - dth * kr;
+        let lim = m.rolling_friction * rbar * fn_el;
+        let tn = trial.norm();
+        mr = if tn > lim {
+            flags |= ROLL_SLIP;
+            trial * (lim / tn)
+        } else {
+            trial
+        };
+        if energy {
+            // Work of the rolling moment on the bodies, minus what the spring stores.
+            let w = (mr_old + mr).dot(dth) * 0.5;
+            e_roll_strain = 0.5 * mr.norm2() / kr;
+            e_roll = -w - (e_roll_strain - 0.5 * mr_old.norm2() / kr);
+        }
+    }
+
+    let mut out = ContactOutput { f: n * (fn_el + fdn) + fs + fds, m: mr, ..Default::default() };
+    if energy {
+        let es_new = if ks > 0.0 { 0.5 * fs.norm2() / ks } else { 0.0 };
+        let es_old = if ks > 0.0 { 0.5 * fs_old.norm2() / ks } else { 0.0 };
+        let w_shear = (fs_old + fs).dot(dds) * 0.5;
+        out.e_slip = -w_shear - (es_new - es_old) + e_roll;
+        out.e_dash = -(fdn * vn * dt) - fds.dot(dds);
+        let e_normal = match m.normal {
+            NormalLaw::Linear(_) => 0.5 * fn_el * fn_el / kn,
+            NormalLaw::Hertz { .. } => 0.4 * fn_el * overlap,
+        };
+        out.e_strain = e_normal + es_new + e_roll_strain;
+    }
+    h.fs = fs;
+    h.mr = mr;
+    h.n = n;
+    h.fn_el = fn_el;
+    h.flags = flags;
+    out
+}

@@ -1,0 +1,300 @@
+//! Contact detection: a cell grid with Verlet lists and a skin. Ball–ball pairs (i < j) and
+//! ball–wall candidates are found within the skin; per-contact history is carried across
+//! rebuilds by merging the sorted old and new lists.
+
+pub mod grid;
+
+use crate::contact::ContactHistory;
+use crate::math::{Dim, Vector};
+use crate::walls::Wall;
+use grid::BallGrid;
+use rayon::prelude::*;
+
+/// Per-pair output of the force pass (read by the per-ball gather).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairForce<D: Dim> {
+    /// Force on ball j (ball i receives −f) [N].
+    pub f: D::Vector,
+    /// Torque on ball i and on ball j [N·m].
+    pub ti: D::Ang,
+    pub tj: D::Ang,
+}
+
+/// Ball–ball contacts (Verlet pairs), sorted by (i, j) with i < j.
+#[derive(Clone, Debug, Default)]
+pub struct BallContacts<D: Dim> {
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    pub hist: Vec<ContactHistory<D>>,
+    pub(crate) out: Vec<PairForce<D>>,
+    /// Per ball: range into `entries` (CSR). An entry is pair index × 2 + side (0: ball is i).
+    pub(crate) start: Vec<u32>,
+    pub(crate) entries: Vec<u32>,
+}
+
+/// One ball–facet contact candidate.
+#[derive(Clone, Copy, Debug)]
+pub struct WallContact<D: Dim> {
+    pub wall: u32,
+    pub facet: u32,
+    pub hist: ContactHistory<D>,
+    /// Force exerted by the ball on the wall in the last cycle [N].
+    pub force: D::Vector,
+    /// Contact point of the last cycle [m].
+    pub point: D::Vector,
+}
+
+/// Ball–wall candidates per ball (CSR over balls), sorted by (wall, facet) within a ball.
+#[derive(Clone, Debug, Default)]
+pub struct WallContacts<D: Dim> {
+    pub start: Vec<u32>,
+    pub entries: Vec<WallContact<D>>,
+}
+
+#[inline]
+fn pair_key(i: u32, j: u32) -> u64 {
+    ((i as u64) << 32) | j as u64
+}
+
+/// Verlet pair candidates i < j with centre distance < r_i + r_j + skin, sorted.
+pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let n = pos.len();
+    if n < 2 {
+        return vec![];
+    }
+    let rmax = radius.iter().cloned().fold(0.0, f64::max);
+    let p3: Vec<[f64; 3]> = pos.iter().map(|p| p.to3()).collect();
+    let grid = BallGrid::build(&p3, 2.0 * rmax + skin, D::N);
+    const CHUNK: usize = 512;
+    let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            let mut row: Vec<u32> = Vec::with_capacity(32);
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                row.clear();
+                let (pi, ri) = (pos[i], radius[i]);
+                grid.for_each_near(p3[i], |j| {
+                    let j = j as usize;
+                    if j > i {
+                        let r = ri + radius[j] + skin;
+                        if (pos[j] - pi).norm2() < r * r {
+                            row.push(j as u32);
+                        }
+                    }
+                });
+                row.sort_unstable();
+                out.extend(row.iter().map(|&j| (i as u32, j)));
+            }
+            out
+        })
+        .collect();
+    chunks.concat()
+}
+
+impl<D: Dim> BallContacts<D> {
+    /// Replace the pair list by `pairs` (sorted), carrying history from the old list; old
+    /// pairs that must persist (bonded) are kept even when they are no longer candidates.
+    pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
+        let mut ni = Vec::with_capacity(pairs.len());
+        let mut nj = Vec::with_capacity(pairs.len());
+        let mut nh = Vec::with_capacity(pairs.len());
+        let mut o = 0usize;
+        let old_n = self.i.len();
+        let push_old = |k: usize, ni: &mut Vec<u32>, nj: &mut Vec<u32>, nh: &mut Vec<ContactHistory<D>>| {
+            ni.push(self.i[k]);
+            nj.push(self.j[k]);
+            nh.push(self.hist[k]);
+        };
+        for (i, j) in pairs {
+            let key = pair_key(i, j);
+            while o < old_n && pair_key(self.i[o], self.j[o]) < key {
+                if self.hist[o].bond != crate::contact::law::NO_BOND {
+                    push_old(o, &mut ni, &mut nj, &mut nh);
+                }
+                o += 1;
+            }
+            if o < old_n && pair_key(self.i[o], self.j[o]) == key {
+                ni.push(i);
+                nj.push(j);
+                nh.push(self.hist[o]);
+                o += 1;
+            } else {
+                ni.push(i);
+                nj.push(j);
+                nh.push(ContactHistory::default());
+            }
+        }
+        while o < old_n {
+            if self.hist[o].bond != crate::contact::law::NO_BOND {
+                push_old(o, &mut ni, &mut nj, &mut nh);
+            }
+            o += 1;
+        }
+        self.i = ni;
+        self.j = nj;
+        self.hist = nh;
+        self.out = vec![PairForce::default(); self.i.len()];
+        self.build_csr(nballs);
+    }
+
+    fn build_csr(&mut self, nballs: usize) {
+        let mut count = vec![0u32; nballs + 1];
+        for k in 0..self.i.len() {
+            count[self.i[k] as usize + 1] += 1;
+            count[self.j[k] as usize + 1] += 1;
+        }
+        for b in 0..nballs {
+            count[b + 1] += count[b];
+        }
+        let mut fill = count.clone();
+        let mut entries = vec![0u32; 2 * self.i.len()];
+        for k in 0..self.i.len() {
+            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
+            entries[fill[a] as usize] = 2 * k as u32;
+            fill[a] += 1;
+            entries[fill[b] as usize] = 2 * k as u32 + 1;
+            fill[b] += 1;
+        }
+        self.start = count;
+        self.entries = entries;
+    }
+
+    /// Renumber balls after a permutation or deletion: `map[old] = Some(new)`. Pairs that lose
+    /// a ball are dropped. The list is re-sorted and the CSR rebuilt.
+    pub fn remap(&mut self, map: &[Option<u32>], nballs: usize) {
+        let mut v: Vec<(u32, u32, ContactHistory<D>)> = Vec::with_capacity(self.i.len());
+        for k in 0..self.i.len() {
+            if let (Some(a), Some(b)) = (map[self.i[k] as usize], map[self.j[k] as usize]) {
+                v.push((a.min(b), a.max(b), self.hist[k]));
+            }
+        }
+        v.sort_unstable_by_key(|x| pair_key(x.0, x.1));
+        self.i = v.iter().map(|x| x.0).collect();
+        self.j = v.iter().map(|x| x.1).collect();
+        self.hist = v.iter().map(|x| x.2).collect();
+        self.out = vec![PairForce::default(); self.i.len()];
+        self.build_csr(nballs);
+    }
+
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+}
+
+impl<D: Dim> WallContacts<D> {
+    /// Rebuild the per-ball candidate lists, carrying history of (ball, wall, facet) entries.
+    pub fn rebuild(&mut self, pos: &[D::Vector], radius: &[f64], walls: &[Wall<D>], skin: f64) {
+        let n = pos.len();
+        const CHUNK: usize = 512;
+        let old = &*self;
+        let lists: Vec<(Vec<u32>, Vec<WallContact<D>>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut counts = Vec::new();
+                let mut out = Vec::new();
+                let mut cand = Vec::new();
+                for b in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let before = out.len();
+                    let olds: &[WallContact<D>] = if old.start.len() == n + 1 {
+                        &old.entries[old.start[b] as usize..old.start[b + 1] as usize]
+                    } else {
+                        &[]
+                    };
+                    let mut oi = 0;
+                    for (w, wall) in walls.iter().enumerate() {
+                        cand.clear();
+                        wall.candidates(pos[b], radius[b] + skin, &mut cand);
+                        for &f in &cand {
+                            let key = ((w as u64) << 32) | f as u64;
+                            while oi < olds.len() && (((olds[oi].wall as u64) << 32) | olds[oi].facet as u64) < key {
+                                oi += 1;
+                            }
+                            let hist = if oi < olds.len() && olds[oi].wall == w as u32 && olds[oi].facet == f {
+                                olds[oi].hist
+                            } else {
+                                ContactHistory::default()
+                            };
+                            out.push(WallContact {
+                                wall: w as u32,
+                                facet: f,
+                                hist,
+                                force: D::Vector::ZERO,
+                                point: D::Vector::ZERO,
+                            });
+                        }
+                    }
+                    counts.push((out.len() - before) as u32);
+                }
+                (counts, out)
+            })
+            .collect();
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0u32);
+        let mut entries = Vec::new();
+        for (counts, e) in lists {
+            for c in counts {
+                let last = *start.last().unwrap();
+                start.push(last + c);
+            }
+            entries.extend(e);
+        }
+        self.start = start;
+        self.entries = entries;
+    }
+
+    /// Drop the lists (after balls were renumbered); they are rebuilt from scratch, so
+    /// ball–wall shear history is lost — callers remap instead where it matters.
+    pub fn remap(&mut self, map: &[Option<u32>], nballs: usize) {
+        let mut per: Vec<Vec<WallContact<D>>> = vec![Vec::new(); nballs];
+        for b in 0..self.start.len().saturating_sub(1) {
+            if let Some(nb) = map[b] {
+                per[nb as usize]
+                    .extend_from_slice(&self.entries[self.start[b] as usize..self.start[b + 1] as usize]);
+            }
+        }
+        let mut start = Vec::with_capacity(nballs + 1);
+        start.push(0u32);
+        let mut entries = Vec::new();
+        for v in per {
+            entries.extend(v);
+            start.push(entries.len() as u32);
+        }
+        self.start = start;
+        self.entries = entries;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::D3;
+    use glam::DVec3;
+
+    #[test]
+    fn pairs_match_brute_force() {
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 600;
+        let pos: Vec<DVec3> = (0..n).map(|_| DVec3::new(rnd(), rnd(), rnd() * 0.5)).collect();
+        let rad: Vec<f64> = (0..n).map(|_| 0.01 + 0.03 * rnd()).collect();
+        let skin = 0.01;
+        let got = find_pairs::<D3>(&pos, &rad, skin);
+        let mut want = vec![];
+        for i in 0..n {
+            for j in i + 1..n {
+                let r = rad[i] + rad[j] + skin;
+                if (pos[j] - pos[i]).length_squared() < r * r {
+                    want.push((i as u32, j as u32));
+                }
+            }
+        }
+        assert_eq!(got, want);
+    }
+}

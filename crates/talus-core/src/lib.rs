@@ -1,0 +1,18 @@
+//! talus-core: the DEM engine — balls, walls, contact detection, PFC contact physics and the
+//! cycle. No file formats, no TOML, no CLI.
+
+pub mod balls;
+pub mod contact;
+pub mod detect;
+pub mod forces;
+pub mod math;
+mod shared;
+pub mod walls;
+pub mod world;
+
+pub use balls::Balls;
+pub use contact::{ContactModel, ContactTable, Dashpot, DashpotCoefficients, FrictionBasis, LinMode, NormalLaw, Stiffness};
+pub use math::{Dim, Vector, D2, D3};
+pub use walls::{FacetMesh, Wall, WallMotion, Velocity};
+pub use world::{EnergyReport, Ratios, StepError, Timestep, World};
+pub use glam::{DVec2, DVec3};

@@ -1,0 +1,631 @@
+//! `World<D>`: owns the model state and runs the cycle in a fixed, documented order.
+//!
+//! One cycle (velocity Verlet, equivalent to PFC's centred-difference update):
+//! 1. half kick v += ½Δt a, then drift x += v Δt (fixed degrees of freedom keep their
+//!    prescribed velocity); walls advance;
+//! 2. neighbour lists are rebuilt if a ball moved more than half the skin;
+//! 3. contact forces (ball–ball in parallel over pairs, then a per-ball gather with the
+//!    ball–wall contacts), gravity and applied forces, local damping → a;
+//! 4. second half kick v += ½Δt a.
+//!
+//! Dashpots and local damping see the mid-step velocity v(t+½Δt), as in PFC; velocities
+//! reported between cycles are full-step values, as in LAMMPS.
+
+use crate::balls::Balls;
+use crate::contact::law::tangent_stiffness;
+use crate::contact::{ContactTable, DashpotCoefficients};
+use crate::detect::{find_pairs, BallContacts, WallContacts};
+use crate::forces::{gather, pair_pass, ForceParams};
+use crate::math::{det_sum, Dim, Vector};
+use crate::walls::Wall;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// How the timestep is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Timestep {
+    /// A fixed timestep [s].
+    Fixed(f64),
+    /// f × the stiffness-based critical timestep (MODELS.md §3.3), recomputed at rebuilds.
+    Auto { safety: f64 },
+}
+
+/// The run stopped because the state became unphysical.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error("ball {ball_id} has a non-finite {what} at step {step} (t = {time:.6e} s): the timestep ({dt:.3e} s) is probably too large for the contact stiffness")]
+    NotFinite { ball_id: u32, what: &'static str, step: u64, time: f64, dt: f64 },
+    #[error("ball {ball_id} overlaps {with} by {ratio:.3} of its radius at step {step} (t = {time:.6e} s), above the limit {limit}: the timestep ({dt:.3e} s) is probably too large, or the stiffness too low for the load")]
+    Overlap { ball_id: u32, with: &'static str, ratio: f64, limit: f64, step: u64, time: f64, dt: f64 },
+}
+
+/// Running totals of energy (J) when tracking is on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyLedger {
+    /// Dissipated by Coulomb slip and rolling slip.
+    pub slip: f64,
+    /// Dissipated by dashpots.
+    pub dashpot: f64,
+    /// Dissipated by local damping.
+    pub local_damping: f64,
+    /// Work done on the balls by moving walls.
+    pub boundary: f64,
+}
+
+/// Energy of the current state [J].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnergyReport {
+    pub kinetic_translational: f64,
+    pub kinetic_rotational: f64,
+    /// Gravitational potential −Σ m g·x (zero at the origin).
+    pub gravitational: f64,
+    /// Elastic energy stored in contacts.
+    pub strain: f64,
+    pub ledger: EnergyLedger,
+}
+
+impl EnergyReport {
+    /// Mechanical energy plus what was dissipated, minus the boundary work: constant when the
+    /// books balance.
+    pub fn total(&self) -> f64 {
+        self.kinetic_translational + self.kinetic_rotational + self.gravitational + self.strain
+            + self.ledger.slip
+            + self.ledger.dashpot
+            + self.ledger.local_damping
+            - self.ledger.boundary
+    }
+}
+
+/// Wall-clock time spent per stage [s] (for profiling, never asserted).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageTimers {
+    pub integrate: f64,
+    pub detect: f64,
+    pub pair_forces: f64,
+    pub gather: f64,
+}
+
+/// Unbalanced-force ratios (MODELS.md §3.4).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Ratios {
+    /// mean |F_unbalanced| / mean |applied|.
+    pub mean: f64,
+    /// max |F_unbalanced| / mean |applied|.
+    pub max: f64,
+}
+
+pub struct World<D: Dim> {
+    pub balls: Balls<D>,
+    pub walls: Vec<Wall<D>>,
+    pub models: ContactTable,
+    /// Gravitational acceleration [m/s²].
+    pub gravity: D::Vector,
+    /// Simulated time [s].
+    pub time: f64,
+    pub steps: u64,
+    pub timestep: Timestep,
+    /// Current timestep [s].
+    pub dt: f64,
+    /// Verlet skin [m].
+    pub skin: f64,
+    /// Stop when an overlap exceeds this fraction of the smaller radius.
+    pub max_overlap_ratio: f64,
+    /// Track dissipated and stored energy (costs a little per contact).
+    pub track_energy: bool,
+    pub energy: EnergyLedger,
+    pub timers: StageTimers,
+    /// Number of neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    pub(crate) contacts: BallContacts<D>,
+    pub(crate) wall_contacts: WallContacts<D>,
+    ref_pos: Vec<D::Vector>,
+    primed: bool,
+    strain_energy: f64,
+    pair_energy: Vec<[f64; 3]>,
+    ball_energy: Vec<[f64; 5]>,
+}
+
+impl<D: Dim> World<D> {
+    pub fn new(models: ContactTable) -> Self {
+        World {
+            balls: Balls::default(),
+            walls: vec![],
+            models,
+            gravity: D::Vector::ZERO,
+            time: 0.0,
+            steps: 0,
+            timestep: Timestep::Auto { safety: 0.8 },
+            dt: 0.0,
+            skin: 0.0,
+            max_overlap_ratio: 0.5,
+            track_energy: false,
+            energy: EnergyLedger::default(),
+            timers: StageTimers::default(),
+            rebuilds: 0,
+            contacts: BallContacts::default(),
+            wall_contacts: WallContacts::default(),
+            ref_pos: vec![],
+            primed: false,
+            strain_energy: 0.0,
+            pair_energy: vec![],
+            ball_energy: vec![],
+        }
+    }
+
+    /// Ball–ball contacts (Verlet pairs; `hist[k].is_active()` tells which touch).
+    pub fn ball_contacts(&self) -> &BallContacts<D> {
+        &self.contacts
+    }
+    pub fn wall_contacts(&self) -> &WallContacts<D> {
+        &self.wall_contacts
+    }
+
+    /// Mark the state as changed from outside (balls added or removed, radii changed):
+    /// lists and forces are rebuilt before the next cycle.
+    pub fn invalidate(&mut self) {
+        self.primed = false;
+    }
+
+    fn default_skin(&self) -> f64 {
+        if self.skin > 0.0 {
+            self.skin
+        } else {
+            // 10 % of the mean radius: a common choice balancing list size and rebuild rate.
+            let n = self.balls.len().max(1) as f64;
+            0.2 * self.balls.radius.iter().sum::<f64>() / n
+        }
+    }
+
+    fn rebuild(&mut self) {
+        let t0 = Instant::now();
+        let skin = self.default_skin();
+        self.skin = skin;
+        let rmax = self.balls.radius.iter().cloned().fold(0.0, f64::max);
+        for w in &mut self.walls {
+            w.prepare(2.0 * (rmax + skin));
+        }
+        let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
+        self.contacts.rebuild(pairs, self.balls.len());
+        self.wall_contacts.rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
+        self.ref_pos.clone_from(&self.balls.pos);
+        for w in &mut self.walls {
+            w.mark_rebuilt();
+        }
+        self.rebuilds += 1;
+        self.timers.detect += t0.elapsed().as_secs_f64();
+    }
+
+    fn needs_rebuild(&self) -> bool {
+        if self.ref_pos.len() != self.balls.len() {
+            return true;
+        }
+        let max_d2 = self
+            .balls
+            .pos
+            .par_iter()
+            .zip(self.ref_pos.par_iter())
+            .with_min_len(1024)
+            .map(|(a, b)| (*a - *b).norm2())
+            .reduce(|| 0.0, f64::max);
+        let wall_move = self.walls.iter().map(|w| w.moved_since_rebuild()).fold(0.0, f64::max);
+        max_d2.sqrt() + wall_move > 0.5 * self.skin
+    }
+
+    /// Compute forces and damped accelerations at the current state.
+    fn compute_forces(&mut self) -> Result<(), StepError> {
+        let t0 = Instant::now();
+        let params = ForceParams::<D> { models: &self.models, gravity: self.gravity, dt: self.dt, energy: self.track_energy };
+        let w1 = pair_pass(&self.balls, &mut self.contacts, &params, &mut self.pair_energy);
+        let t1 = Instant::now();
+        let w2 = gather(&mut self.balls, &self.contacts, &mut self.wall_contacts, &self.walls, &params, &mut self.ball_energy);
+        self.timers.pair_forces += (t1 - t0).as_secs_f64();
+        self.timers.gather += t1.elapsed().as_secs_f64();
+        // Wall reactions, summed in a fixed order.
+        for w in &mut self.walls {
+            w.force = D::Vector::ZERO;
+            w.moment = D::Ang::ZERO;
+        }
+        for e in &self.wall_contacts.entries {
+            if e.hist.is_active() {
+                let w = &mut self.walls[e.wall as usize];
+                w.force += e.force;
+                let c = w.center();
+                w.moment += D::cross_vv(e.point - c, e.force);
+            }
+        }
+        if self.track_energy {
+            let pe = det_sum(&self.pair_energy, |e| e[0]);
+            let pd = det_sum(&self.pair_energy, |e| e[1]);
+            let ps = det_sum(&self.pair_energy, |e| e[2]);
+            let be = &self.ball_energy;
+            self.energy.slip += pe + det_sum(be, |e| e[0]);
+            self.energy.dashpot += pd + det_sum(be, |e| e[1]);
+            self.strain_energy = ps + det_sum(be, |e| e[2]);
+            self.energy.boundary += det_sum(be, |e| e[3]);
+            self.energy.local_damping += det_sum(be, |e| e[4]);
+        }
+        for (w, with) in [(w1, "another ball"), (w2, "a wall")] {
+            if w.ratio > self.max_overlap_ratio {
+                return Err(StepError::Overlap {
+                    ball_id: self.balls.id[w.ball],
+                    with,
+                    ratio: w.ratio,
+                    limit: self.max_overlap_ratio,
+                    step: self.steps,
+                    time: self.time,
+                    dt: self.dt,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn prime(&mut self) -> Result<(), StepError> {
+        self.rebuild();
+        if let Timestep::Auto { safety } = self.timestep {
+            self.dt = safety * self.critical_timestep();
+        } else if let Timestep::Fixed(dt) = self.timestep {
+            self.dt = dt;
+        }
+        // Forces at the initial state, without advancing history (dt = 0 leaves springs at
+        // their current values).
+        let dt = self.dt;
+        let track = self.track_energy;
+        self.track_energy = false;
+        let saved_hist = self.contacts.hist.clone();
+        let saved_wall: Vec<_> = self.wall_contacts.entries.iter().map(|e| e.hist).collect();
+        self.dt = 0.0;
+        let r = self.compute_forces();
+        self.dt = dt;
+        self.track_energy = track;
+        // Restore the histories: the priming evaluation must not count as a cycle.
+        self.contacts.hist = saved_hist;
+        for (e, h) in self.wall_contacts.entries.iter_mut().zip(saved_wall) {
+            e.hist = h;
+        }
+        r?;
+        self.primed = true;
+        Ok(())
+    }
+
+    /// Run one cycle.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        if !self.primed {
+            self.prime()?;
+        }
+        let dt = self.dt;
+        let t0 = Instant::now();
+        let h = 0.5 * dt;
+        let b = &mut self.balls;
+        b.vel
+            .par_iter_mut()
+            .zip(b.spin.par_iter_mut())
+            .zip(b.pos.par_iter_mut())
+            .zip(b.disp.par_iter_mut())
+            .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
+            .with_min_len(1024)
+            .for_each(|((((v, w), x), d), (a, aw))| {
+                *v += *a * h;
+                *w += *aw * h;
+                let dx = *v * dt;
+                *x += dx;
+                *d += dx;
+            });
+        for w in &mut self.walls {
+            w.advance(self.time, dt);
+        }
+        self.time += dt;
+        self.steps += 1;
+        self.timers.integrate += t0.elapsed().as_secs_f64();
+        if self.needs_rebuild() {
+            self.rebuild();
+            if let Timestep::Auto { safety } = self.timestep {
+                self.dt = safety * self.critical_timestep();
+            }
+        }
+        self.compute_forces()?;
+        let t1 = Instant::now();
+        let b = &mut self.balls;
+        b.vel
+            .par_iter_mut()
+            .zip(b.spin.par_iter_mut())
+            .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
+            .with_min_len(1024)
+            .for_each(|((v, w), (a, aw))| {
+                *v += *a * h;
+                *w += *aw * h;
+            });
+        self.timers.integrate += t1.elapsed().as_secs_f64();
+        self.check_finite()?;
+        Ok(())
+    }
+
+    fn check_finite(&self) -> Result<(), StepError> {
+        let bad = (0..self.balls.len())
+            .into_par_iter()
+            .with_min_len(2048)
+            .find_first(|&i| !(self.balls.pos[i].is_finite_vec() && self.balls.vel[i].is_finite_vec() && self.balls.spin[i].is_finite_vec()));
+        if let Some(i) = bad {
+            let what = if !self.balls.pos[i].is_finite_vec() {
+                "position"
+            } else if !self.balls.vel[i].is_finite_vec() {
+                "velocity"
+            } else {
+                "angular velocity"
+            };
+            return Err(StepError::NotFinite { ball_id: self.balls.id[i], what, step: self.steps, time: self.time, dt: self.dt });
+        }
+        Ok(())
+    }
+
+    /// Run n cycles.
+    pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Set the local damping coefficient α of every ball (any time).
+    pub fn set_local_damping(&mut self, alpha: f64) {
+        self.balls.damp.iter_mut().for_each(|d| *d = alpha);
+    }
+
+    /// Zero all translational and angular velocities (`model calm`); fixed degrees of freedom
+    /// keep their prescribed velocity.
+    pub fn calm(&mut self) {
+        let b = &mut self.balls;
+        for i in 0..b.len() {
+            let fix = b.fixity[i];
+            for k in 0..D::N {
+                if fix & (1 << k) == 0 {
+                    b.vel[i].set_comp(k, 0.0);
+                }
+            }
+            for k in 0..<D::Ang as Vector>::DOF {
+                if fix & (1 << (D::N + k)) == 0 {
+                    b.spin[i].set_comp(k, 0.0);
+                }
+            }
+        }
+    }
+
+    /// Reset accumulated displacements to zero.
+    pub fn reset_displacements(&mut self) {
+        self.balls.disp.iter_mut().for_each(|d| *d = D::Vector::ZERO);
+    }
+
+    /// Unbalanced-force ratios of the last force evaluation, over balls with a free
+    /// translational degree of freedom.
+    pub fn ratios(&self) -> Ratios {
+        let b = &self.balls;
+        let full = (1u8 << D::N) - 1;
+        let (mut su, mut sa, mut mx, mut cnt) = (0.0, 0.0, 0.0f64, 0usize);
+        for i in 0..b.len() {
+            if b.fixity[i] & full == full {
+                continue;
+            }
+            let u = b.force[i].norm();
+            su += u;
+            sa += b.force_mag[i];
+            mx = mx.max(u);
+            cnt += 1;
+        }
+        if cnt == 0 || sa == 0.0 {
+            return Ratios::default();
+        }
+        let ma = sa / cnt as f64;
+        Ratios { mean: su / cnt as f64 / ma, max: mx / ma }
+    }
+
+    /// Cycle until the mean unbalanced-force ratio is at most `mean_ratio` (and, if given,
+    /// the maximum ratio at most `max_ratio`), or `max_steps` cycles. Returns the cycles run
+    /// and whether the criterion was met.
+    pub fn solve(&mut self, mean_ratio: f64, max_ratio: Option<f64>, max_steps: u64, mut progress: impl FnMut(u64, Ratios)) -> Result<(u64, bool), StepError> {
+        for k in 1..=max_steps {
+            self.step()?;
+            let r = self.ratios();
+            if k % 100 == 0 {
+                progress(k, r);
+            }
+            if k > 10 && r.mean <= mean_ratio && max_ratio.is_none_or(|m| r.max <= m) {
+                return Ok((k, true));
+            }
+        }
+        Ok((max_steps, false))
+    }
+
+    /// Stiffness-based critical timestep (MODELS.md §3.3): min over balls of
+    /// √(m / max_i k^t_i) and √(I / max_i k^r_i), with dashpot-adjusted stiffnesses. A ball with
+    /// no contact is estimated against a copy of itself (Hertz: at 1 % overlap).
+    pub fn critical_timestep(&self) -> f64 {
+        let b = &self.balls;
+        let n = b.len();
+        let nr = <D::Ang as Vector>::DOF;
+        let mut kt = vec![D::Vector::ZERO; n];
+        let mut kr = vec![D::Ang::ZERO; n];
+        let mut touched = vec![false; n];
+        let eff = |k: f64, coef: DashpotCoefficients, ratio_of: fn(DashpotCoefficients) -> f64, mass: f64| -> f64 {
+            let beta = match coef {
+                DashpotCoefficients::None => 0.0,
+                DashpotCoefficients::Ratio { .. } => ratio_of(coef),
+                DashpotCoefficients::Absolute { .. } => ratio_of(coef) / (2.0 * (mass * k).sqrt()).max(1e-300),
+            };
+            k / ((1.0 + beta * beta).sqrt() - beta).powi(2)
+        };
+        let rn = |c: DashpotCoefficients| match c {
+            DashpotCoefficients::Ratio { normal, .. } | DashpotCoefficients::Absolute { normal, .. } => normal,
+            DashpotCoefficients::None => 0.0,
+        };
+        let rs = |c: DashpotCoefficients| match c {
+            DashpotCoefficients::Ratio { shear, .. } | DashpotCoefficients::Absolute { shear, .. } => shear,
+            DashpotCoefficients::None => 0.0,
+        };
+        let mut add = |i: usize, nrm: D::Vector, knv: f64, ksv: f64, krv: f64, r: f64| {
+            touched[i] = true;
+            for a in 0..D::N {
+                let c2 = nrm.comp(a).powi(2);
+                let v = kt[i].comp(a) + knv * c2 + ksv * (1.0 - c2);
+                kt[i].set_comp(a, v);
+            }
+            for a in 0..nr {
+                let c2 = if D::N == 3 { nrm.comp(a).powi(2) } else { 0.0 };
+                let v = kr[i].comp(a) + ksv * r * r * (1.0 - c2) + krv;
+                kr[i].set_comp(a, v);
+            }
+        };
+        let c = &self.contacts;
+        for k in 0..c.i.len() {
+            if !c.hist[k].is_active() {
+                continue;
+            }
+            let (i, j) = (c.i[k] as usize, c.j[k] as usize);
+            let d = b.pos[j] - b.pos[i];
+            let dist = d.norm();
+            let nrm = d / dist;
+            let ov = b.radius[i] + b.radius[j] - dist;
+            let m = self.models.get(b.material[i], b.material[j]);
+            let (kn, ks) = tangent_stiffness::<D>(m, b.radius[i], b.radius[j], ov);
+            let mc = b.mass[i] * b.mass[j] / (b.mass[i] + b.mass[j]);
+            let kne = eff(kn, m.dashpot.coefficients, rn, mc);
+            let kse = if ks > 0.0 { eff(ks, m.dashpot.coefficients, rs, mc) } else { 0.0 };
+            let rb = crate::contact::law::effective_radius(b.radius[i], b.radius[j]);
+            let krv = if m.rolling_friction > 0.0 { ks * rb * rb } else { 0.0 };
+            add(i, nrm, kne, kse, krv, b.radius[i]);
+            add(j, nrm, kne, kse, krv, b.radius[j]);
+        }
+        let wc = &self.wall_contacts;
+        for bi in 0..wc.start.len().saturating_sub(1) {
+            for e in &wc.entries[wc.start[bi] as usize..wc.start[bi + 1] as usize] {
+                if !e.hist.is_active() {
+                    continue;
+                }
+                let d = e.point - b.pos[bi];
+                let dist = d.norm();
+                let nrm = d / dist;
+                let m = self.models.get(b.material[bi], self.walls[e.wall as usize].material);
+                let (kn, ks) = tangent_stiffness::<D>(m, b.radius[bi], f64::INFINITY, b.radius[bi] - dist);
+                let kne = eff(kn, m.dashpot.coefficients, rn, b.mass[bi]);
+                let kse = if ks > 0.0 { eff(ks, m.dashpot.coefficients, rs, b.mass[bi]) } else { 0.0 };
+                let krv = if m.rolling_friction > 0.0 { ks * b.radius[bi].powi(2) } else { 0.0 };
+                add(bi, nrm, kne, kse, krv, b.radius[bi]);
+            }
+        }
+        let mut dt = f64::INFINITY;
+        for i in 0..n {
+            let (ktm, krm) = if touched[i] {
+                let ktm = (0..D::N).map(|a| kt[i].comp(a)).fold(0.0, f64::max);
+                let krm = (0..nr).map(|a| kr[i].comp(a)).fold(0.0, f64::max);
+                (ktm, krm)
+            } else {
+                // A virtual contact with an identical ball.
+                let m = self.models.get(b.material[i], b.material[i]);
+                let r = b.radius[i];
+                let (kn, ks) = tangent_stiffness::<D>(m, r, r, 0.01 * r);
+                let mc = 0.5 * b.mass[i];
+                let kne = eff(kn, m.dashpot.coefficients, rn, mc);
+                (kne.max(ks), ks * r * r)
+            };
+            if ktm > 0.0 {
+                dt = dt.min((b.mass[i] / ktm).sqrt());
+            }
+            if krm > 0.0 {
+                dt = dt.min((b.inertia[i] / krm).sqrt());
+            }
+        }
+        if dt.is_finite() {
+            dt
+        } else {
+            1e-3
+        }
+    }
+
+    /// Energies of the current state. Strain energy and the ledger need `track_energy`.
+    pub fn energy_report(&self) -> EnergyReport {
+        let b = &self.balls;
+        let idx: Vec<usize> = (0..b.len()).collect();
+        let g = self.gravity;
+        EnergyReport {
+            kinetic_translational: b.kinetic_energy_translational(),
+            kinetic_rotational: b.kinetic_energy_rotational(),
+            gravitational: det_sum(&idx, |&i| -b.mass[i] * g.dot(b.pos[i])),
+            strain: self.strain_energy,
+            ledger: self.energy,
+        }
+    }
+
+    /// A 64-bit FNV-1a hash of positions, velocities, spins and contact shear forces: equal
+    /// hashes mean bit-identical states.
+    pub fn state_hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf29ce484222325;
+        let mut eat = |x: f64| {
+            for byte in x.to_bits().to_le_bytes() {
+                h ^= byte as u64;
+                h = h.wrapping_mul(0x100000001b3);
+            }
+        };
+        let b = &self.balls;
+        for i in 0..b.len() {
+            for k in 0..D::N {
+                eat(b.pos[i].comp(k));
+                eat(b.vel[i].comp(k));
+            }
+            for k in 0..<D::Ang as Vector>::DOF {
+                eat(b.spin[i].comp(k));
+            }
+        }
+        for hh in &self.contacts.hist {
+            for k in 0..D::N {
+                eat(hh.fs.comp(k));
+            }
+        }
+        h
+    }
+
+    /// Delete walls for which `keep` returns false (e.g. containment after settling).
+    pub fn retain_walls(&mut self, keep: impl Fn(&Wall<D>) -> bool) {
+        let mut map = vec![None; self.walls.len()];
+        let mut k = 0u32;
+        for (w, wall) in self.walls.iter().enumerate() {
+            if keep(wall) {
+                map[w] = Some(k);
+                k += 1;
+            }
+        }
+        self.walls.retain(|w| keep(w));
+        let wc = &mut self.wall_contacts;
+        let mut start = vec![0u32];
+        let mut entries = Vec::new();
+        for b in 0..wc.start.len().saturating_sub(1) {
+            for e in &wc.entries[wc.start[b] as usize..wc.start[b + 1] as usize] {
+                if let Some(nw) = map[e.wall as usize] {
+                    let mut e2 = *e;
+                    e2.wall = nw;
+                    entries.push(e2);
+                }
+            }
+            start.push(entries.len() as u32);
+        }
+        wc.start = start;
+        wc.entries = entries;
+        self.primed = false;
+    }
+
+    /// Delete balls for which `keep` is false, keeping contact history of the rest.
+    pub fn retain_balls(&mut self, keep: &[bool]) -> usize {
+        let mut map = vec![None; self.balls.len()];
+        let mut k = 0u32;
+        for (i, &kp) in keep.iter().enumerate() {
+            if kp {
+                map[i] = Some(k);
+                k += 1;
+            }
+        }
+        let removed = self.balls.retain(keep);
+        let n = self.balls.len();
+        self.contacts.remap(&map, n);
+        self.wall_contacts.remap(&map, n);
+        self.primed = false;
+        removed
+    }
+}
