@@ -1,2 +1,33 @@
-//! The `talus` binary: parse, dispatch, report.
-fn main() {}
+//! The `talus` binary: parse the command line, dispatch once, report.
+
+mod balls_file;
+mod cmd_bench;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser, Debug)]
+#[command(name = "talus", version, about = "Discrete-element landslide runout: discs (2D) and spheres (3D) with PFC's contact physics")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Benchmarks that print nanoseconds per ball-step.
+    Bench {
+        #[command(subcommand)]
+        case: cmd_bench::BenchCase,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let r = match &cli.command {
+        Command::Bench { case } => cmd_bench::run(case),
+    };
+    if let Err(e) = r {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -185,6 +185,33 @@ impl<D: Dim> Balls<D> {
         before - self.len()
     }
 
+    /// Reorder the balls: new index k holds old ball `order[k]`.
+    pub(crate) fn permute(&mut self, order: &[u32]) {
+        fn p<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let old = std::mem::take(v);
+            *v = order.iter().map(|&o| old[o as usize]).collect();
+        }
+        p(&mut self.id, order);
+        p(&mut self.pos, order);
+        p(&mut self.vel, order);
+        p(&mut self.spin, order);
+        p(&mut self.radius, order);
+        p(&mut self.density, order);
+        p(&mut self.mass, order);
+        p(&mut self.inertia, order);
+        p(&mut self.material, order);
+        p(&mut self.group, order);
+        p(&mut self.fixity, order);
+        p(&mut self.damp, order);
+        p(&mut self.disp, order);
+        p(&mut self.applied_force, order);
+        p(&mut self.force, order);
+        p(&mut self.moment, order);
+        p(&mut self.acc, order);
+        p(&mut self.ang_acc, order);
+        p(&mut self.force_mag, order);
+    }
+
     /// Translational kinetic energy Σ½mv² [J].
     pub fn kinetic_energy_translational(&self) -> f64 {
         let idx: Vec<usize> = (0..self.len()).collect();

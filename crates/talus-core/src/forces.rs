@@ -3,7 +3,7 @@
 
 use crate::contact::law::{evaluate, ContactHistory, PairState};
 use crate::contact::ContactTable;
-use crate::detect::{BallContacts, PairForce, WallContact, WallContacts};
+use crate::detect::{BallContacts, PairForce, WallContact, WallContacts, STATE_HIST, STATE_OUT};
 use crate::math::{Dim, Feature, Vector};
 use crate::shared::SharedMut;
 use crate::walls::Wall;
@@ -45,77 +45,113 @@ pub(crate) struct ForceParams<'a, D: Dim> {
     pub energy: bool,
 }
 
-/// Ball–ball pass: one parallel loop over pairs writing per-pair outputs.
+/// Ball–ball pass, in parallel over the first ball i of each pair (pairs are sorted by i):
+/// ball i's share is summed in pair order into `force`/`moment`/`force_mag`; ball j's share
+/// is written per pair for the gather.
 pub(crate) fn pair_pass<D: Dim>(
-    balls: &Balls<D>,
+    balls: &mut Balls<D>,
     c: &mut BallContacts<D>,
     p: &ForceParams<D>,
     energies: &mut Vec<[f64; 3]>,
 ) -> OverlapWatch {
-    let (pos, vel, spin, rad, mass, mat) =
-        (&balls.pos, &balls.vel, &balls.spin, &balls.radius, &balls.mass, &balls.material);
+    let nb = balls.len();
     let dt = p.dt;
     let energy = p.energy;
     if energy {
         energies.resize(c.i.len(), [0.0; 3]);
     }
     let en = SharedMut::new(energies.as_mut_slice());
-    let (ci, cj) = (&c.i, &c.j);
-    c.hist
-        .par_iter_mut()
-        .zip(c.out.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .map(|(k, (h, out))| {
-            let (i, j) = (ci[k] as usize, cj[k] as usize);
-            let d = pos[j] - pos[i];
-            let (ri, rj) = (rad[i], rad[j]);
-            let d2 = d.norm2();
-            let rs = ri + rj;
-            if d2 >= rs * rs {
-                if !h.is_fresh() {
-                    let bond = h.bond;
-                    *h = ContactHistory { bond, ..Default::default() };
+    let hist = SharedMut::new(c.hist.as_mut_slice());
+    let out = SharedMut::new(c.out.as_mut_slice());
+    let state = SharedMut::new(c.state.as_mut_slice());
+    let mut force = std::mem::take(&mut balls.force);
+    let mut moment = std::mem::take(&mut balls.moment);
+    let mut fmag = std::mem::take(&mut balls.force_mag);
+    let sf = SharedMut::new(&mut force);
+    let sm = SharedMut::new(&mut moment);
+    let smag = SharedMut::new(&mut fmag);
+    let b = &*balls;
+    let (pos, vel, spin, rad, mass, mat) = (&b.pos, &b.vel, &b.spin, &b.radius, &b.mass, &b.material);
+    let (cj, start) = (&c.j, &c.start);
+    let watch = (0..nb)
+        .into_par_iter()
+        .with_min_len(128)
+        .map(|i| {
+            let mut watch = OverlapWatch::default();
+            let (pi, ri, vi, wi, mi, mati) = (pos[i], rad[i], vel[i], spin[i], mass[i], mat[i]);
+            let mut fi = D::Vector::ZERO;
+            let mut ti = D::Ang::ZERO;
+            let mut mag = 0.0;
+            for k in start[i] as usize..start[i + 1] as usize {
+                let j = cj[k] as usize;
+                let d = pos[j] - pi;
+                let rj = rad[j];
+                let d2 = d.norm2();
+                let rs = ri + rj;
+                // SAFETY: pair k belongs to ball i's range only.
+                let st = unsafe { state.get(k) };
+                if d2 >= rs * rs {
+                    // Far pair: touch only the state byte unless something must be forgotten.
+                    if *st != 0 {
+                        let h = unsafe { hist.get(k) };
+                        if !h.is_fresh() {
+                            let bond = h.bond;
+                            *h = ContactHistory { bond, ..Default::default() };
+                        }
+                        *st = if h.is_fresh() { 0 } else { STATE_HIST };
+                    }
+                    if energy {
+                        unsafe { *en.get(k) = [0.0; 3] };
+                    }
+                    continue;
                 }
-                *out = PairForce::default();
+                let (h, o) = unsafe { (hist.get(k), out.get(k)) };
+                let dist = d2.sqrt();
+                let n = if dist > 0.0 { d / dist } else { D::Vector::from3([1.0, 0.0, 0.0]) };
+                let gap = dist - rs;
+                let ai = n * (ri + 0.5 * gap);
+                let aj = n * (-(rj + 0.5 * gap));
+                let vc = (vel[j] + D::cross_av(spin[j], aj)) - (vi + D::cross_av(wi, ai));
+                let mj = mass[j];
+                let ps = PairState::<D> {
+                    n,
+                    gap,
+                    r1: ri,
+                    r2: rj,
+                    mass: mi * mj / (mi + mj),
+                    vc,
+                    dw: spin[j] - wi,
+                    spin_n: 0.5 * D::twist(wi + spin[j], n),
+                };
+                let m = p.models.get(mati, mat[j]);
+                let r = evaluate(m, &ps, h, dt, energy);
+                *o = PairForce { f: r.f, tj: D::cross_vv(aj, r.f) + r.m };
+                *st = STATE_OUT | if h.is_fresh() { 0 } else { STATE_HIST };
+                fi -= r.f;
+                ti += D::cross_vv(ai, -r.f) - r.m;
+                mag += r.f.norm();
                 if energy {
-                    unsafe { *en.get(k) = [0.0; 3] };
+                    unsafe { *en.get(k) = [r.e_slip, r.e_dash, r.e_strain] };
                 }
-                return OverlapWatch::default();
+                let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
+                let ratio = -gap / rr;
+                if ratio > watch.ratio {
+                    watch = OverlapWatch { ratio, ball: small, with_wall: false };
+                }
             }
-            let dist = d2.sqrt();
-            let n = if dist > 0.0 { d / dist } else { D::Vector::from3([1.0, 0.0, 0.0]) };
-            let gap = dist - rs;
-            let li = ri + 0.5 * gap;
-            let lj = rj + 0.5 * gap;
-            let ai = n * li;
-            let aj = n * (-lj);
-            let vc = (vel[j] + D::cross_av(spin[j], aj)) - (vel[i] + D::cross_av(spin[i], ai));
-            let (mi, mj) = (mass[i], mass[j]);
-            let ps = PairState::<D> {
-                n,
-                gap,
-                r1: ri,
-                r2: rj,
-                mass: mi * mj / (mi + mj),
-                vc,
-                dw: spin[j] - spin[i],
-                spin_n: 0.5 * D::twist(spin[i] + spin[j], n),
-            };
-            let m = p.models.get(mat[i], mat[j]);
-            let o = evaluate(m, &ps, h, dt, energy);
-            *out = PairForce {
-                f: o.f,
-                ti: D::cross_vv(ai, -o.f) - o.m,
-                tj: D::cross_vv(aj, o.f) + o.m,
-            };
-            if energy {
-                unsafe { *en.get(k) = [o.e_slip, o.e_dash, o.e_strain] };
+            // SAFETY: index i is written only by this task.
+            unsafe {
+                *sf.get(i) = fi;
+                *sm.get(i) = ti;
+                *smag.get(i) = mag;
             }
-            let (small, r) = if ri <= rj { (i, ri) } else { (j, rj) };
-            OverlapWatch { ratio: -gap / r, ball: small, with_wall: false }
+            watch
         })
-        .reduce(OverlapWatch::default, worse)
+        .reduce(OverlapWatch::default, worse);
+    balls.force = force;
+    balls.moment = moment;
+    balls.force_mag = fmag;
+    watch
 }
 
 /// One ball's wall contacts for this cycle, with one contact per shared edge or vertex.
@@ -131,15 +167,38 @@ fn ball_wall_contacts<D: Dim>(
     watch: &mut OverlapWatch,
     en: &mut [f64; 4],
 ) -> (D::Vector, D::Ang) {
+    // Closest features of all candidates first: a stack buffer for the usual few, the heap
+    // for balls over fine meshes.
+    const MAXC: usize = 12;
+    if entries.len() <= MAXC {
+        let mut hits = [(D::Vector::ZERO, 0.0, Feature::Face); MAXC];
+        let mut keep = [false; MAXC];
+        wall_core(b, balls, walls, entries, p, watch, en, &mut hits, &mut keep)
+    } else {
+        let mut hits = vec![(D::Vector::ZERO, 0.0, Feature::Face); entries.len()];
+        let mut keep = vec![false; entries.len()];
+        wall_core(b, balls, walls, entries, p, watch, en, &mut hits, &mut keep)
+    }
+}
+
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn wall_core<D: Dim>(
+    b: usize,
+    balls: &Balls<D>,
+    walls: &[Wall<D>],
+    entries: &mut [WallContact<D>],
+    p: &ForceParams<D>,
+    watch: &mut OverlapWatch,
+    en: &mut [f64; 4],
+    hits: &mut [(D::Vector, f64, Feature)],
+    keep: &mut [bool],
+) -> (D::Vector, D::Ang) {
     let mut f_ball = D::Vector::ZERO;
     let mut m_ball = D::Ang::ZERO;
     let x = balls.pos[b];
     let r = balls.radius[b];
-    // Closest features of all candidates first (stack buffer; rarely more than a few).
-    const MAXC: usize = 48;
-    let ne = entries.len().min(MAXC);
-    let mut hits: [(D::Vector, f64, Feature); MAXC] = [(D::Vector::ZERO, 0.0, Feature::Face); MAXC];
-    let mut keep = [false; MAXC];
+    let ne = entries.len();
     for k in 0..ne {
         let e = &entries[k];
         let h = walls[e.wall as usize].closest(e.facet as usize, x);
@@ -273,18 +332,15 @@ pub(crate) fn gather<D: Dim>(
         .into_par_iter()
         .with_min_len(256)
         .map(|b| {
-            let mut f = D::Vector::ZERO;
-            let mut m = D::Ang::ZERO;
-            let mut mag = 0.0;
-            for &e in &c.entries[c.start[b] as usize..c.start[b + 1] as usize] {
-                let o = &c.out[(e >> 1) as usize];
-                if e & 1 == 0 {
-                    f -= o.f;
-                    m += o.ti;
-                } else {
-                    f += o.f;
-                    m += o.tj;
+            // SAFETY (all accesses through the views): index b belongs to this task.
+            let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
+            for &k in &c.jentries[c.jstart[b] as usize..c.jstart[b + 1] as usize] {
+                if c.state[k as usize] & STATE_OUT == 0 {
+                    continue;
                 }
+                let o = &c.out[k as usize];
+                f += o.f;
+                m += o.tj;
                 mag += o.f.norm();
             }
             let mut watch = OverlapWatch::default();

@@ -306,6 +306,19 @@ fn rodrigues(v: DVec3, a: DVec3, b: DVec3) -> DVec3 {
     v * c + k.cross(v) * s + k * (k.dot(v) * (1.0 - c))
 }
 
+/// Rotation about the unit axis k by a (usually tiny) angle: Taylor series below 1e-3 rad,
+/// where the truncation error (ang⁴/24 < 5e-14) is below round-off, else sin/cos.
+#[inline]
+fn rot_about_small(v: DVec3, k: DVec3, ang: f64) -> DVec3 {
+    if ang.abs() < 1e-3 {
+        let a2 = ang * ang;
+        let (s, c1) = (ang * (1.0 - a2 / 6.0), a2 * 0.5 * (1.0 - a2 / 12.0));
+        v * (1.0 - c1) + k.cross(v) * s + k * (k.dot(v) * c1)
+    } else {
+        rot_about(v, k, ang)
+    }
+}
+
 #[inline]
 fn rot_about(v: DVec3, k: DVec3, ang: f64) -> DVec3 {
     if ang == 0.0 {
@@ -351,13 +364,17 @@ impl Dim for D3 {
     }
     #[inline]
     fn rotate_tangent(v: DVec3, n_old: DVec3, n_new: DVec3, twist: f64) -> DVec3 {
-        let r = rot_about(rodrigues(v, n_old, n_new), n_new, twist);
+        // Shortest-arc rotation n_old → n_new applied to v ⊥ n_old, in closed form:
+        // R v = v − (v·n_new)/(1 + n_old·n_new) (n_old + n_new)  (no trigonometry, no sqrt).
+        let c = n_old.dot(n_new);
+        let r = if c > -0.999_999 { v - (n_old + n_new) * (v.dot(n_new) / (1.0 + c)) } else { rodrigues(v, n_old, n_new) };
+        let r = rot_about_small(r, n_new, twist);
         // Remove round-off drift out of the plane.
         r - n_new * r.dot(n_new)
     }
     #[inline]
     fn rotate_ang(w: DVec3, n_old: DVec3, n_new: DVec3, twist: f64) -> DVec3 {
-        rot_about(rodrigues(w, n_old, n_new), n_new, twist)
+        rot_about_small(rodrigues(w, n_old, n_new), n_new, twist)
     }
     const ROT_IDENTITY: DQuat = DQuat::IDENTITY;
     #[inline]
@@ -451,6 +468,23 @@ mod tests {
         let r = D3::rotate_tangent(v, n0, n1, 0.0);
         assert!((r.length() - v.length()).abs() < 1e-12);
         assert!(r.dot(n1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn closed_form_shortest_arc_matches_rodrigues() {
+        let n0 = DVec3::new(0.3, -0.2, 1.0).normalize();
+        let n1 = DVec3::new(0.1, 0.4, 0.9).normalize();
+        let v = DVec3::new(1.0, 2.0, 0.5);
+        let v = v - n0 * v.dot(n0);
+        let a = D3::rotate_tangent(v, n0, n1, 0.0);
+        let b = rodrigues(v, n0, n1);
+        assert!((a - b).length() < 1e-14);
+        // Small and large twists agree with the exact rotation.
+        for ang in [1e-6, 5e-4, 0.3] {
+            let r1 = rot_about_small(v, n0, ang);
+            let r2 = rot_about(v, n0, ang);
+            assert!((r1 - r2).length() < 1e-15 * (1.0 + v.length()));
+        }
     }
 
     #[test]

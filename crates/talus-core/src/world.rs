@@ -116,6 +116,9 @@ pub struct World<D: Dim> {
     pub timers: StageTimers,
     /// Number of neighbour-list rebuilds so far.
     pub rebuilds: u64,
+    /// Reorder balls along the cell grid every this many rebuilds (0: never), for cache
+    /// locality. Ball indices change; ball `id`s do not.
+    pub reorder_interval: u64,
     pub(crate) contacts: BallContacts<D>,
     pub(crate) wall_contacts: WallContacts<D>,
     ref_pos: Vec<D::Vector>,
@@ -142,6 +145,7 @@ impl<D: Dim> World<D> {
             energy: EnergyLedger::default(),
             timers: StageTimers::default(),
             rebuilds: 0,
+            reorder_interval: 0,
             contacts: BallContacts::default(),
             wall_contacts: WallContacts::default(),
             ref_pos: vec![],
@@ -184,6 +188,9 @@ impl<D: Dim> World<D> {
         for w in &mut self.walls {
             w.prepare(2.0 * (rmax + skin));
         }
+        if self.reorder_interval > 0 && self.rebuilds % self.reorder_interval == 0 {
+            self.reorder(2.0 * rmax + skin);
+        }
         let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
         self.contacts.rebuild(pairs, self.balls.len());
         self.wall_contacts.rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
@@ -193,6 +200,23 @@ impl<D: Dim> World<D> {
         }
         self.rebuilds += 1;
         self.timers.detect += t0.elapsed().as_secs_f64();
+    }
+
+    /// Sort balls by grid cell so that neighbours sit close in memory.
+    fn reorder(&mut self, cell: f64) {
+        let p3: Vec<[f64; 3]> = self.balls.pos.iter().map(|p| p.to3()).collect();
+        let order = crate::detect::grid::BallGrid::build(&p3, cell, D::N).order;
+        if order.iter().enumerate().all(|(k, &o)| k == o as usize) {
+            return;
+        }
+        let n = order.len();
+        let mut map = vec![None; n];
+        for (new, &old) in order.iter().enumerate() {
+            map[old as usize] = Some(new as u32);
+        }
+        self.balls.permute(&order);
+        self.contacts.remap(&map, n);
+        self.wall_contacts.remap(&map, n);
     }
 
     fn needs_rebuild(&self) -> bool {
@@ -215,7 +239,7 @@ impl<D: Dim> World<D> {
     fn compute_forces(&mut self) -> Result<(), StepError> {
         let t0 = Instant::now();
         let params = ForceParams::<D> { models: &self.models, gravity: self.gravity, dt: self.dt, energy: self.track_energy };
-        let w1 = pair_pass(&self.balls, &mut self.contacts, &params, &mut self.pair_energy);
+        let w1 = pair_pass(&mut self.balls, &mut self.contacts, &params, &mut self.pair_energy);
         let t1 = Instant::now();
         let w2 = gather(&mut self.balls, &self.contacts, &mut self.wall_contacts, &self.walls, &params, &mut self.ball_energy);
         self.timers.pair_forces += (t1 - t0).as_secs_f64();
@@ -285,6 +309,15 @@ impl<D: Dim> World<D> {
         }
         r?;
         self.primed = true;
+        Ok(())
+    }
+
+    /// Build neighbour lists and evaluate the initial forces now (otherwise done by the first
+    /// cycle), so that set-up stays outside timed loops.
+    pub fn prime_now(&mut self) -> Result<(), StepError> {
+        if !self.primed {
+            self.prime()?;
+        }
         Ok(())
     }
 

@@ -10,13 +10,13 @@ use crate::walls::Wall;
 use grid::BallGrid;
 use rayon::prelude::*;
 
-/// Per-pair output of the force pass (read by the per-ball gather).
+/// Per-pair output of the force pass for the second ball of the pair (read by the per-ball
+/// gather; the first ball accumulates its share during the pass itself).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PairForce<D: Dim> {
     /// Force on ball j (ball i receives −f) [N].
     pub f: D::Vector,
-    /// Torque on ball i and on ball j [N·m].
-    pub ti: D::Ang,
+    /// Torque on ball j [N·m].
     pub tj: D::Ang,
 }
 
@@ -27,9 +27,13 @@ pub struct BallContacts<D: Dim> {
     pub j: Vec<u32>,
     pub hist: Vec<ContactHistory<D>>,
     pub(crate) out: Vec<PairForce<D>>,
-    /// Per ball: range into `entries` (CSR). An entry is pair index × 2 + side (0: ball is i).
+    /// Compact per-pair state read on the hot path: [`STATE_OUT`], [`STATE_HIST`].
+    pub(crate) state: Vec<u8>,
+    /// Per ball b: pairs `start[b]..start[b+1]` have i = b (the list is sorted by i).
     pub(crate) start: Vec<u32>,
-    pub(crate) entries: Vec<u32>,
+    /// Per ball b: `jentries[jstart[b]..jstart[b+1]]` are the pairs with j = b, in order.
+    pub(crate) jstart: Vec<u32>,
+    pub(crate) jentries: Vec<u32>,
 }
 
 /// One ball–facet contact candidate.
@@ -50,6 +54,11 @@ pub struct WallContacts<D: Dim> {
     pub start: Vec<u32>,
     pub entries: Vec<WallContact<D>>,
 }
+
+/// `out[k]` holds this cycle's force.
+pub const STATE_OUT: u8 = 1;
+/// `hist[k]` holds something (not a fresh history).
+pub const STATE_HIST: u8 = 2;
 
 #[inline]
 fn pair_key(i: u32, j: u32) -> u64 {
@@ -135,29 +144,31 @@ impl<D: Dim> BallContacts<D> {
         self.j = nj;
         self.hist = nh;
         self.out = vec![PairForce::default(); self.i.len()];
+        self.state = self.hist.iter().map(|h| if h.is_fresh() { 0 } else { STATE_HIST }).collect();
         self.build_csr(nballs);
     }
 
     fn build_csr(&mut self, nballs: usize) {
-        let mut count = vec![0u32; nballs + 1];
+        let mut istart = vec![0u32; nballs + 1];
+        let mut jstart = vec![0u32; nballs + 1];
         for k in 0..self.i.len() {
-            count[self.i[k] as usize + 1] += 1;
-            count[self.j[k] as usize + 1] += 1;
+            istart[self.i[k] as usize + 1] += 1;
+            jstart[self.j[k] as usize + 1] += 1;
         }
         for b in 0..nballs {
-            count[b + 1] += count[b];
+            istart[b + 1] += istart[b];
+            jstart[b + 1] += jstart[b];
         }
-        let mut fill = count.clone();
-        let mut entries = vec![0u32; 2 * self.i.len()];
+        let mut fill = jstart.clone();
+        let mut jentries = vec![0u32; self.i.len()];
         for k in 0..self.i.len() {
-            let (a, b) = (self.i[k] as usize, self.j[k] as usize);
-            entries[fill[a] as usize] = 2 * k as u32;
-            fill[a] += 1;
-            entries[fill[b] as usize] = 2 * k as u32 + 1;
+            let b = self.j[k] as usize;
+            jentries[fill[b] as usize] = k as u32;
             fill[b] += 1;
         }
-        self.start = count;
-        self.entries = entries;
+        self.start = istart;
+        self.jstart = jstart;
+        self.jentries = jentries;
     }
 
     /// Renumber balls after a permutation or deletion: `map[old] = Some(new)`. Pairs that lose
@@ -174,6 +185,7 @@ impl<D: Dim> BallContacts<D> {
         self.j = v.iter().map(|x| x.1).collect();
         self.hist = v.iter().map(|x| x.2).collect();
         self.out = vec![PairForce::default(); self.i.len()];
+        self.state = self.hist.iter().map(|h| if h.is_fresh() { 0 } else { STATE_HIST }).collect();
         self.build_csr(nballs);
     }
 

@@ -1,0 +1,121 @@
+//! `talus bench collapse`: the peers' 3D granular column collapse (shared/peers/README.md) with
+//! exactly their physics, timing the main loop only.
+
+use anyhow::{bail, Context, Result};
+use std::path::PathBuf;
+use std::time::Instant;
+use talus_core::*;
+
+#[derive(clap::Subcommand, Debug)]
+pub enum BenchCase {
+    /// Column collapse of monodisperse spheres on a floor (LAMMPS/LIGGGHTS side-by-side case).
+    Collapse(CollapseArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CollapseArgs {
+    /// Ball file: `x y z r [vx vy vz wx wy wz]` per line (SI units).
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Number of cycles to time.
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u64,
+    /// Worker threads.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Add four side walls at x, y = ±HW [m] (the peers' `box` cases).
+    #[arg(long, value_name = "HW")]
+    pub side_walls: Option<f64>,
+}
+
+pub fn run(case: &BenchCase) -> Result<()> {
+    match case {
+        BenchCase::Collapse(a) => collapse(a),
+    }
+}
+
+/// The peers' contact physics: Hooke with tangential history, kt = 2/7 kn, absolute normal
+/// damping, no tangential damping, friction on the total normal force, no attraction.
+pub fn collapse_model() -> ContactModel {
+    let kn = 1.0e5;
+    ContactModel {
+        normal: NormalLaw::Linear(Stiffness::Direct { kn, ks: kn * 2.0 / 7.0 }),
+        friction: 0.5,
+        friction_basis: FrictionBasis::Total,
+        dashpot: Dashpot {
+            coefficients: DashpotCoefficients::Absolute { normal: 3.48609, shear: 0.0 },
+            normal_no_tension: true,
+            shear_slip_limited: false,
+        },
+        rolling_friction: 0.0,
+        lin_mode: LinMode::Absolute,
+        activation_correction: false,
+    }
+}
+
+fn collapse(a: &CollapseArgs) -> Result<()> {
+    if a.threads == 0 {
+        bail!("--threads must be at least 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads).build()?;
+    let records = crate::balls_file::read_balls_3d(&a.input)?;
+    let mut w = World::<D3>::new(ContactTable::uniform(1, collapse_model()));
+    w.timestep = Timestep::Fixed(1.0e-5);
+    w.skin = 0.002;
+    w.gravity = DVec3::new(0.0, 0.0, -9.81);
+    w.max_overlap_ratio = 0.5;
+    w.reorder_interval = 20;
+    for r in &records {
+        let i = w.balls.len();
+        w.balls.add(DVec3::from_array(r.pos), r.radius, 2500.0, 0);
+        w.balls.vel[i] = DVec3::from_array(r.vel);
+        w.balls.spin[i] = DVec3::from_array(r.spin);
+    }
+    w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
+    if let Some(hw) = a.side_walls {
+        if !(hw > 0.0) {
+            bail!("--side-walls must be a positive half width in metres, got {hw}");
+        }
+        w.walls.push(Wall::plane("x-", DVec3::new(-hw, 0.0, 0.0), DVec3::X, 0));
+        w.walls.push(Wall::plane("x+", DVec3::new(hw, 0.0, 0.0), -DVec3::X, 0));
+        w.walls.push(Wall::plane("y-", DVec3::new(0.0, -hw, 0.0), DVec3::Y, 0));
+        w.walls.push(Wall::plane("y+", DVec3::new(0.0, hw, 0.0), -DVec3::Y, 0));
+    }
+    let n = w.balls.len();
+    let (secs, rebuilds) = pool.install(|| -> Result<(f64, u64)> {
+        // Set-up (lists, first forces) outside the timed loop, as the peers' `run 0`.
+        w.cycle(0)?;
+        w.prime_now()?;
+        let r0 = w.rebuilds;
+        let t0 = Instant::now();
+        w.cycle(a.steps).context("benchmark run stopped")?;
+        Ok((t0.elapsed().as_secs_f64(), w.rebuilds - r0))
+    })?;
+    let ke = w.balls.kinetic_energy_translational();
+    let t = &w.timers;
+    println!("balls {n}");
+    println!("steps {}", a.steps);
+    println!("threads {}", a.threads);
+    println!("rebuilds {rebuilds}");
+    println!("pairs {}", w.ball_contacts().len());
+    println!("contacts_active {}", w.ball_contacts().hist.iter().filter(|h| h.is_active()).count());
+    println!(
+        "stage_seconds integrate {:.3} detect {:.3} pair_forces {:.3} gather {:.3}",
+        t.integrate, t.detect, t.pair_forces, t.gather
+    );
+    println!("loop_seconds {secs:.4}");
+    if let Some(m) = peak_rss_mib() {
+        println!("peak_rss_mib {m:.0}");
+    }
+    println!("ns_per_ball_step {:.2}", secs / (n as f64 * a.steps as f64) * 1e9);
+    println!("kinetic_energy_j {ke:.10e}");
+    Ok(())
+}
+
+/// Peak resident set size of this process [MiB], from the kernel's accounting.
+pub fn peak_rss_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}

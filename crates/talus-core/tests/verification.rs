@@ -1,0 +1,14 @@
+//! Verification of the engine against closed-form results and published benchmarks
+//! (VALIDATION.md). One test binary, one module per case.
+
+mod verification {
+    pub mod common;
+    mod chung_ooi;
+    mod determinism;
+    mod energy;
+    mod guard;
+    mod inclined_plane;
+    mod mesh_walls;
+    mod restitution;
+    mod symmetry;
+}

@@ -1,0 +1,90 @@
+//! Determinism: the same scene gives bit-identical states with 1 and 2 threads, and matches a
+//! committed hash (a change to it is a change of results: review it like a golden file).
+//! Regenerate with `TALUS_BLESS=1 cargo test -p talus-core --test verification determinism -- --nocapture`.
+
+use talus_core::*;
+
+/// Golden hash of `scene()` after `STEPS` cycles (x86-64, IEEE f64, no FMA contraction).
+const GOLDEN: u64 = 0x1925fcbb32c548e9;
+const STEPS: u64 = 5000;
+
+fn lcg(s: &mut u64) -> f64 {
+    *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    (*s >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// 600 polydisperse spheres dropped into a box of planes with a triangulated, tilted floor:
+/// friction, dashpots, rolling resistance and local damping all active.
+fn scene() -> World<D3> {
+    let model = ContactModel::linear_deformability(1.0e7, 2.0, 0.5)
+        .with_dashpot(Dashpot::pfc(0.2, 0.1, 3))
+        .with_rolling(0.1);
+    let mut w = World::<D3>::new(ContactTable::uniform(1, model));
+    w.timestep = Timestep::Auto { safety: 0.5 };
+    w.gravity = DVec3::new(0.0, 0.0, -9.81);
+    w.skin = 0.002;
+    w.reorder_interval = 3;
+    let mut s = 42u64;
+    for k in 0..600 {
+        let (ix, iy, iz) = (k % 6, (k / 6) % 6, k / 36);
+        let p = DVec3::new(0.02 * ix as f64 - 0.05, 0.02 * iy as f64 - 0.05, 0.02 + 0.02 * iz as f64);
+        let r = 0.006 + 0.003 * lcg(&mut s);
+        let i = w.balls.add(p, r, 2600.0, 0) as usize;
+        w.balls.vel[i] = DVec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, -1.5 - lcg(&mut s));
+    }
+    w.set_local_damping(0.1);
+    for (name, p, n) in [
+        ("x-", DVec3::new(-0.065, 0.0, 0.0), DVec3::X),
+        ("x+", DVec3::new(0.065, 0.0, 0.0), -DVec3::X),
+        ("y-", DVec3::new(0.0, -0.065, 0.0), DVec3::Y),
+        ("y+", DVec3::new(0.0, 0.065, 0.0), -DVec3::Y),
+    ] {
+        w.walls.push(Wall::plane(name, p, n, 0));
+    }
+    // A tilted floor of 2 × 8 × 8 triangles.
+    let mut v = vec![];
+    let mut f = vec![];
+    let m = 8;
+    for j in 0..=m {
+        for i in 0..=m {
+            let x = -0.08 + 0.16 * i as f64 / m as f64;
+            let y = -0.08 + 0.16 * j as f64 / m as f64;
+            v.push(DVec3::new(x, y, 0.1 * x));
+        }
+    }
+    for j in 0..m {
+        for i in 0..m {
+            let a = (j * (m + 1) + i) as u32;
+            let b = a + 1;
+            let c = a + (m + 1) as u32;
+            f.push([a, b, c + 1]);
+            f.push([a, c + 1, c]);
+        }
+    }
+    w.walls.push(Wall::mesh("floor", FacetMesh::new(v, f).unwrap(), 0));
+    w
+}
+
+fn run(threads: usize) -> (u64, u64) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut w = scene();
+        w.cycle(STEPS).unwrap();
+        (w.state_hash(), w.ball_contacts().hist.iter().filter(|h| h.is_active()).count() as u64)
+    })
+}
+
+#[test]
+fn one_and_two_threads_are_bit_identical_and_match_golden() {
+    let (h1, c1) = run(1);
+    let (h2, c2) = run(2);
+    assert!(c1 > 500, "the scene must have many contacts to mean anything: {c1}");
+    assert_eq!(c1, c2);
+    assert_eq!(h1, h2, "state differs between 1 and 2 threads");
+    if std::env::var("TALUS_BLESS").is_ok() {
+        println!("GOLDEN = {h1:#018x}");
+        return;
+    }
+    assert_eq!(h1, GOLDEN, "state hash changed: results differ from the committed ones (TALUS_BLESS=1 to regenerate after review)");
+}
+
