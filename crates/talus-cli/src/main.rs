@@ -2,6 +2,7 @@
 
 mod balls_file;
 mod cmd_bench;
+mod cmd_newmark;
 
 use clap::{Parser, Subcommand};
 
@@ -19,12 +20,15 @@ enum Command {
         #[command(subcommand)]
         case: cmd_bench::BenchCase,
     },
+    /// Newmark rigid-block displacement of a slope under an accelerogram.
+    Newmark(cmd_newmark::NewmarkArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let r = match &cli.command {
         Command::Bench { case } => cmd_bench::run(case),
+        Command::Newmark(a) => cmd_newmark::run(a),
     };
     if let Err(e) = r {
         eprintln!("error: {e:#}");
