@@ -8,7 +8,8 @@ use crate::math::{Dim, Vector};
 /// rotation k. A fixed degree of freedom keeps its (prescribed) velocity.
 pub type Fixity = u8;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct Balls<D: Dim> {
     pub id: Vec<u32>,
     /// Centre position [m].

@@ -23,6 +23,8 @@ pub trait Vector:
     + AddAssign
     + SubAssign
     + MulAssign<f64>
+    + serde::Serialize
+    + serde::de::DeserializeOwned
     + 'static
 {
     /// Number of components (degrees of freedom).
@@ -142,7 +144,7 @@ pub enum Feature {
 }
 
 /// The spatial dimension: 2D discs of unit thickness, or 3D spheres.
-pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + 'static {
+pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static {
     /// Spatial dimension (2 or 3).
     const N: usize;
     const NAME: &'static str;
@@ -152,9 +154,9 @@ pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + 'static {
     /// Angular quantities: a scalar (out of plane) in 2D, a vector in 3D.
     type Ang: Vector;
     /// A rigid rotation: an angle in 2D, a unit quaternion in 3D.
-    type Rotation: Copy + Debug + Send + Sync + 'static;
+    type Rotation: Copy + Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static;
     /// Facet vertex indices.
-    type Facet: Copy + Debug + Send + Sync + AsRef<[u32]> + 'static;
+    type Facet: Copy + Debug + Send + Sync + AsRef<[u32]> + serde::Serialize + serde::de::DeserializeOwned + 'static;
 
     /// Ball volume [m³] (2D: disc area × 1 m thickness [m³ per m]).
     fn ball_volume(r: f64) -> f64;
@@ -191,9 +193,9 @@ pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + 'static {
     fn facet_from(idx: &[u32]) -> Self::Facet;
 }
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct D2;
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct D3;
 
 #[inline]

@@ -21,8 +21,10 @@ use crate::walls::Wall;
 use rayon::prelude::*;
 use std::time::Instant;
 
+const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK1";
+
 /// How the timestep is chosen.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Timestep {
     /// A fixed timestep [s].
     Fixed(f64),
@@ -40,7 +42,7 @@ pub enum StepError {
 }
 
 /// Running totals of energy (J) when tracking is on.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnergyLedger {
     /// Dissipated by Coulomb slip and rolling slip.
     pub slip: f64,
@@ -77,7 +79,7 @@ impl EnergyReport {
 }
 
 /// Wall-clock time spent per stage [s] (for profiling, never asserted).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct StageTimers {
     pub integrate: f64,
     pub detect: f64,
@@ -94,6 +96,8 @@ pub struct Ratios {
     pub max: f64,
 }
 
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct World<D: Dim> {
     pub balls: Balls<D>,
     pub walls: Vec<Wall<D>>,
@@ -113,6 +117,7 @@ pub struct World<D: Dim> {
     /// Track dissipated and stored energy (costs a little per contact).
     pub track_energy: bool,
     pub energy: EnergyLedger,
+    #[serde(skip)]
     pub timers: StageTimers,
     /// Number of neighbour-list rebuilds so far.
     pub rebuilds: u64,
@@ -124,7 +129,9 @@ pub struct World<D: Dim> {
     ref_pos: Vec<D::Vector>,
     primed: bool,
     strain_energy: f64,
+    #[serde(skip)]
     pair_energy: Vec<[f64; 3]>,
+    #[serde(skip)]
     ball_energy: Vec<[f64; 5]>,
 }
 
@@ -613,6 +620,32 @@ impl<D: Dim> World<D> {
             }
         }
         h
+    }
+
+    /// The complete state as bytes (balls, walls and their motion, contacts with history,
+    /// time, counters): restoring it continues bit-identically.
+    pub fn to_checkpoint(&self) -> Vec<u8> {
+        let mut out = CHECKPOINT_MAGIC.to_vec();
+        out.extend_from_slice(D::NAME.as_bytes());
+        out.extend(bincode::serialize(self).expect("world state serialises"));
+        out
+    }
+
+    /// Restore a state written by [`World::to_checkpoint`].
+    pub fn from_checkpoint(bytes: &[u8]) -> Result<Self, String> {
+        let head = CHECKPOINT_MAGIC.len();
+        if bytes.len() < head + 2 || &bytes[..head] != CHECKPOINT_MAGIC {
+            return Err("not a talus checkpoint (bad magic bytes)".into());
+        }
+        let dim = &bytes[head..head + 2];
+        if dim != D::NAME.as_bytes() {
+            return Err(format!(
+                "checkpoint is {} but a {} model was expected",
+                String::from_utf8_lossy(dim),
+                D::NAME
+            ));
+        }
+        bincode::deserialize(&bytes[head + 2..]).map_err(|e| format!("corrupt checkpoint: {e}"))
     }
 
     /// Delete walls for which `keep` returns false (e.g. containment after settling).

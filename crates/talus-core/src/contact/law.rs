@@ -20,7 +20,8 @@ pub const ROLL_SLIP: u8 = 4;
 pub const NO_BOND: u32 = u32::MAX;
 
 /// What a contact remembers between cycles (and across neighbour-list rebuilds).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct ContactHistory<D: Dim> {
     /// Shear spring force [N], global coordinates, in the contact plane.
     pub fs: D::Vector,

@@ -12,7 +12,8 @@ use rayon::prelude::*;
 
 /// Per-pair output of the force pass for the second ball of the pair (read by the per-ball
 /// gather; the first ball accumulates its share during the pass itself).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct PairForce<D: Dim> {
     /// Force on ball j (ball i receives −f) [N].
     pub f: D::Vector,
@@ -21,7 +22,8 @@ pub struct PairForce<D: Dim> {
 }
 
 /// Ball–ball contacts (Verlet pairs), sorted by (i, j) with i < j.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct BallContacts<D: Dim> {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
@@ -37,7 +39,8 @@ pub struct BallContacts<D: Dim> {
 }
 
 /// One ball–facet contact candidate.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct WallContact<D: Dim> {
     pub wall: u32,
     pub facet: u32,
@@ -49,7 +52,8 @@ pub struct WallContact<D: Dim> {
 }
 
 /// Ball–wall candidates per ball (CSR over balls), sorted by (wall, facet) within a ball.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct WallContacts<D: Dim> {
     pub start: Vec<u32>,
     pub entries: Vec<WallContact<D>>,

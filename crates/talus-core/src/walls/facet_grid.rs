@@ -4,7 +4,7 @@
 const BITS: u32 = 21;
 const MAXC: i64 = (1 << BITS) - 1;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct FacetGrid {
     pub cell: f64,
     origin: [f64; 3],

@@ -11,7 +11,8 @@ use facet_grid::FacetGrid;
 pub use motion::{Velocity, WallMotion};
 
 /// A triangle mesh (3D) or segment polyline set (2D) with shared, indexed vertices.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct FacetMesh<D: Dim> {
     pub vertices: Vec<D::Vector>,
     pub facets: Vec<D::Facet>,
@@ -76,7 +77,8 @@ impl<D: Dim> FacetMesh<D> {
     }
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub enum WallShape<D: Dim> {
     /// Half-space boundary through `point` with unit `normal` pointing into the region where
     /// balls live (one-sided, like LAMMPS' `wall/gran` planes).
@@ -86,7 +88,8 @@ pub enum WallShape<D: Dim> {
 }
 
 /// A rigid wall.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct Wall<D: Dim> {
     pub name: String,
     pub shape: WallShape<D>,

@@ -3,7 +3,8 @@
 
 use crate::math::{Dim, Vector};
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub enum Velocity<D: Dim> {
     Constant(D::Vector),
     /// Samples (time [s], velocity [m/s]); linear in between, held constant outside.
@@ -57,7 +58,8 @@ impl<D: Dim> Velocity<D> {
 }
 
 /// The motion prescribed to a wall.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct WallMotion<D: Dim> {
     pub velocity: Velocity<D>,
     /// Angular velocity [rad/s] about `center` (which translates with the wall).

@@ -88,3 +88,17 @@ fn one_and_two_threads_are_bit_identical_and_match_golden() {
     assert_eq!(h1, GOLDEN, "state hash changed: results differ from the committed ones (TALUS_BLESS=1 to regenerate after review)");
 }
 
+
+#[test]
+fn checkpoint_resume_is_bit_identical() {
+    let mut a = scene();
+    a.cycle(1500).unwrap();
+    let bytes = a.to_checkpoint();
+    a.cycle(1500).unwrap();
+    let mut b = World::<D3>::from_checkpoint(&bytes).unwrap();
+    b.cycle(1500).unwrap();
+    assert_eq!(a.state_hash(), b.state_hash());
+    assert_eq!(a.time.to_bits(), b.time.to_bits());
+    assert!(World::<D2>::from_checkpoint(&bytes).err().unwrap().contains("3D"));
+    assert!(World::<D3>::from_checkpoint(b"garbage").is_err());
+}
