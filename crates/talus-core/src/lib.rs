@@ -15,4 +15,4 @@ pub use contact::{ContactModel, ContactTable, Dashpot, DashpotCoefficients, Fric
 pub use math::{Dim, Vector, D2, D3};
 pub use walls::{FacetMesh, Wall, WallMotion, Velocity};
 pub use world::{EnergyReport, Ratios, StepError, Timestep, World};
-pub use glam::{DVec2, DVec3};
+pub use glam::{DQuat, DVec2, DVec3};
