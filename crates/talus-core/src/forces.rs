@@ -1,13 +1,13 @@
 //! The force pass: ball–ball contact forces in parallel over pairs, then a per-ball gather in
 //! a fixed order (with ball–wall contacts computed per ball), body forces and local damping.
 
-use crate::contact::law::{evaluate, ContactHistory, PairState};
+use crate::balls::Balls;
+use crate::contact::law::{evaluate, ContactHistory, PairState, BONDED};
 use crate::contact::ContactTable;
 use crate::detect::{BallContacts, PairForce, WallContact, WallContacts, STATE_HIST, STATE_OUT};
 use crate::math::{Dim, Feature, Vector};
 use crate::shared::SharedMut;
 use crate::walls::Wall;
-use crate::balls::Balls;
 use rayon::prelude::*;
 
 /// Energies of one cycle (only filled when energy tracking is on) [J].
@@ -53,7 +53,15 @@ pub(crate) fn pair_pass<D: Dim>(
     c: &mut BallContacts<D>,
     p: &ForceParams<D>,
     energies: &mut Vec<[f64; 3]>,
+    xr: &mut Vec<(D::Vector, f64)>,
 ) -> OverlapWatch {
+    // Centre and radius side by side: the far-pair test then reads one cache line per ball.
+    xr.resize(balls.len(), (D::Vector::ZERO, 0.0));
+    xr.par_iter_mut()
+        .zip(balls.pos.par_iter().zip(balls.radius.par_iter()))
+        .with_min_len(4096)
+        .for_each(|(o, (x, r))| *o = (*x, *r));
+    let xr = &*xr;
     let nb = balls.len();
     let dt = p.dt;
     let energy = p.energy;
@@ -62,6 +70,7 @@ pub(crate) fn pair_pass<D: Dim>(
     }
     let en = SharedMut::new(energies.as_mut_slice());
     let hist = SharedMut::new(c.hist.as_mut_slice());
+    let extra = SharedMut::new(c.extra.as_mut_slice());
     let out = SharedMut::new(c.out.as_mut_slice());
     let state = SharedMut::new(c.state.as_mut_slice());
     let mut force = std::mem::take(&mut balls.force);
@@ -71,79 +80,97 @@ pub(crate) fn pair_pass<D: Dim>(
     let sm = SharedMut::new(&mut moment);
     let smag = SharedMut::new(&mut fmag);
     let b = &*balls;
-    let (pos, vel, spin, rad, mass, mat) = (&b.pos, &b.vel, &b.spin, &b.radius, &b.mass, &b.material);
+    let (vel, spin, mass, mat) = (&b.vel, &b.spin, &b.mass, &b.material);
     let (cj, start) = (&c.j, &c.start);
-    let watch = (0..nb)
+    const BLOCK: usize = 512;
+    let watch = (0..nb.div_ceil(BLOCK))
         .into_par_iter()
-        .with_min_len(128)
-        .map(|i| {
+        .map(|blk| {
             let mut watch = OverlapWatch::default();
-            let (pi, ri, vi, wi, mi, mati) = (pos[i], rad[i], vel[i], spin[i], mass[i], mat[i]);
-            let mut fi = D::Vector::ZERO;
-            let mut ti = D::Ang::ZERO;
-            let mut mag = 0.0;
-            for k in start[i] as usize..start[i + 1] as usize {
-                let j = cj[k] as usize;
-                let d = pos[j] - pi;
-                let rj = rad[j];
-                let d2 = d.norm2();
-                let rs = ri + rj;
-                // SAFETY: pair k belongs to ball i's range only.
-                let st = unsafe { state.get(k) };
-                if d2 >= rs * rs {
-                    // Far pair: touch only the state byte unless something must be forgotten.
-                    if *st != 0 {
-                        let h = unsafe { hist.get(k) };
-                        if !h.is_fresh() {
-                            let bond = h.bond;
-                            *h = ContactHistory { bond, ..Default::default() };
+            for i in blk * BLOCK..((blk + 1) * BLOCK).min(nb) {
+                let (pi, ri) = xr[i];
+                let (vi, wi, mi, mati) = (vel[i], spin[i], mass[i], mat[i]);
+                let mut fi = D::Vector::ZERO;
+                let mut ti = D::Ang::ZERO;
+                let mut mag = 0.0;
+                for k in start[i] as usize..start[i + 1] as usize {
+                    let j = cj[k] as usize;
+                    let (pj, rj) = xr[j];
+                    let d = pj - pi;
+                    let d2 = d.norm2();
+                    let rs = ri + rj;
+                    // SAFETY: pair k belongs to ball i's range only.
+                    let st = unsafe { state.get(k) };
+                    // A contact that was active goes through `evaluate` once more as it opens, so
+                    // that the energy ledger books the second half of its last dashpot force.
+                    let opening =
+                        energy && d2 >= rs * rs && *st != 0 && unsafe { hist.get(k) }.is_active();
+                    if d2 >= rs * rs && !opening {
+                        // Far pair: touch only the state byte unless something must be forgotten.
+                        if *st != 0 {
+                            let h = unsafe { hist.get(k) };
+                            *h = ContactHistory {
+                                fs: D::Vector::ZERO,
+                                flags: h.flags & BONDED,
+                            };
+                            *st = if h.is_fresh() { 0 } else { STATE_HIST };
                         }
-                        *st = if h.is_fresh() { 0 } else { STATE_HIST };
+                        if energy {
+                            unsafe { *en.get(k) = [0.0; 3] };
+                        }
+                        continue;
                     }
+                    let (h, x, o) = unsafe { (hist.get(k), extra.get(k), out.get(k)) };
+                    let dist = d2.sqrt();
+                    let n = if dist > 0.0 {
+                        d / dist
+                    } else {
+                        D::Vector::from3([1.0, 0.0, 0.0])
+                    };
+                    let gap = dist - rs;
+                    let ai = n * (ri + 0.5 * gap);
+                    let aj = n * (-(rj + 0.5 * gap));
+                    let vc = (vel[j] + D::cross_av(spin[j], aj)) - (vi + D::cross_av(wi, ai));
+                    let mj = mass[j];
+                    let ps = PairState::<D> {
+                        n,
+                        gap,
+                        r1: ri,
+                        r2: rj,
+                        mass: mi * mj / (mi + mj),
+                        vc,
+                        dw: spin[j] - wi,
+                        spin_n: 0.5 * D::twist(wi + spin[j], n),
+                    };
+                    let m = p.models.get(mati, mat[j]);
+                    let r = evaluate(m, &ps, h, x, dt, energy);
+                    *o = PairForce {
+                        f: r.f,
+                        tj: D::cross_vv(aj, r.f) + r.m,
+                    };
+                    *st = STATE_OUT | if h.is_fresh() { 0 } else { STATE_HIST };
+                    fi -= r.f;
+                    ti += D::cross_vv(ai, -r.f) - r.m;
+                    mag += r.f.norm();
                     if energy {
-                        unsafe { *en.get(k) = [0.0; 3] };
+                        unsafe { *en.get(k) = [r.e_slip, r.e_dash, r.e_strain] };
                     }
-                    continue;
+                    let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
+                    let ratio = -gap / rr;
+                    if ratio > watch.ratio {
+                        watch = OverlapWatch {
+                            ratio,
+                            ball: small,
+                            with_wall: false,
+                        };
+                    }
                 }
-                let (h, o) = unsafe { (hist.get(k), out.get(k)) };
-                let dist = d2.sqrt();
-                let n = if dist > 0.0 { d / dist } else { D::Vector::from3([1.0, 0.0, 0.0]) };
-                let gap = dist - rs;
-                let ai = n * (ri + 0.5 * gap);
-                let aj = n * (-(rj + 0.5 * gap));
-                let vc = (vel[j] + D::cross_av(spin[j], aj)) - (vi + D::cross_av(wi, ai));
-                let mj = mass[j];
-                let ps = PairState::<D> {
-                    n,
-                    gap,
-                    r1: ri,
-                    r2: rj,
-                    mass: mi * mj / (mi + mj),
-                    vc,
-                    dw: spin[j] - wi,
-                    spin_n: 0.5 * D::twist(wi + spin[j], n),
-                };
-                let m = p.models.get(mati, mat[j]);
-                let r = evaluate(m, &ps, h, dt, energy);
-                *o = PairForce { f: r.f, tj: D::cross_vv(aj, r.f) + r.m };
-                *st = STATE_OUT | if h.is_fresh() { 0 } else { STATE_HIST };
-                fi -= r.f;
-                ti += D::cross_vv(ai, -r.f) - r.m;
-                mag += r.f.norm();
-                if energy {
-                    unsafe { *en.get(k) = [r.e_slip, r.e_dash, r.e_strain] };
+                // SAFETY: index i is written only by this task.
+                unsafe {
+                    *sf.get(i) = fi;
+                    *sm.get(i) = ti;
+                    *smag.get(i) = mag;
                 }
-                let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
-                let ratio = -gap / rr;
-                if ratio > watch.ratio {
-                    watch = OverlapWatch { ratio, ball: small, with_wall: false };
-                }
-            }
-            // SAFETY: index i is written only by this task.
-            unsafe {
-                *sf.get(i) = fi;
-                *sm.get(i) = ti;
-                *smag.get(i) = mag;
             }
             watch
         })
@@ -205,8 +232,29 @@ fn wall_core<D: Dim>(
         hits[k] = (h.point, h.distance, h.feature);
         keep[k] = h.distance < r;
     }
+    // Two hits of one wall at the same point (to 1e-9 R) are one contact, whatever features
+    // they were classified as: at a vertex or on an edge shared by several facets, round-off
+    // puts each facet's closest point on a different feature (two faces, or two different
+    // edges through the vertex), which the feature rules below cannot pair up, and the ball
+    // got twice the force for a step (a bump on a flat mesh). The first one is kept.
+    let tol = 1e-9 * r;
+    for k in 0..ne {
+        if keep[k] {
+            let wk = entries[k].wall;
+            if (0..k).any(|q| {
+                keep[q] && entries[q].wall == wk && (hits[q].0 - hits[k].0).norm2() <= tol * tol
+            }) {
+                keep[k] = false;
+            }
+        }
+    }
     // Feature priority within one wall: a face contact hides the edges and vertices of its
-    // facet that other facets report; equal edges or vertices count once.
+    // facet that other facets report; equal edges or vertices count once; and an edge or
+    // vertex is no contact of its own when a touching facet that contains it has a strictly
+    // closer point (its distance to the ball then has no local minimum there: on a flat mesh
+    // an edge that crosses the small overlap cap near the contact is within R of the centre,
+    // and when the contact itself lies on another edge of that facet, the face rule cannot
+    // hide it). That proof holds even if the closer hit was itself merged above.
     for k in 0..ne {
         if !keep[k] || hits[k].2 == Feature::Face {
             continue;
@@ -215,18 +263,24 @@ fn wall_core<D: Dim>(
         let wall = &walls[wk as usize];
         let key = wall.feature_key(entries[k].facet as usize, hits[k].2);
         for q in 0..ne {
-            if q == k || !keep[q] || entries[q].wall != wk {
+            if q == k || hits[q].1 >= r || entries[q].wall != wk {
                 continue;
             }
             let fq = entries[q].facet as usize;
+            // Facet q contains this edge or vertex.
+            let contains = match key.0 {
+                1 => wall.facet_has_vertex(fq, key.1) && wall.facet_has_vertex(fq, key.2),
+                _ => wall.facet_has_vertex(fq, key.1),
+            };
+            let closer = contains && hits[q].1 < hits[k].1 - tol;
             let hidden = match hits[q].2 {
-                Feature::Face => match key.0 {
-                    1 => wall.facet_has_vertex(fq, key.1) && wall.facet_has_vertex(fq, key.2),
-                    _ => wall.facet_has_vertex(fq, key.1),
-                },
+                Feature::Face => contains && (keep[q] || closer),
                 fe => {
                     let kq = wall.feature_key(fq, fe);
-                    (kq == key && q < k) || (key.0 == 2 && kq.0 == 1 && (kq.1 == key.1 || kq.2 == key.1))
+                    (keep[q]
+                        && ((kq == key && q < k)
+                            || (key.0 == 2 && kq.0 == 1 && (kq.1 == key.1 || kq.2 == key.1))))
+                        || closer
                 }
             };
             if hidden {
@@ -240,9 +294,13 @@ fn wall_core<D: Dim>(
     for k in 0..ne {
         if keep[k] && !entries[k].hist.is_active() {
             if let Some(q) = (0..ne).find(|&q| {
-                q != k && !keep[q] && entries[q].wall == entries[k].wall && entries[q].hist.is_active()
+                q != k
+                    && !keep[q]
+                    && entries[q].wall == entries[k].wall
+                    && entries[q].hist.is_active()
             }) {
                 entries[k].hist = entries[q].hist;
+                entries[k].extra = entries[q].extra;
                 entries[q].hist = ContactHistory::default();
             }
         }
@@ -250,20 +308,38 @@ fn wall_core<D: Dim>(
     let m_b = balls.mass[b];
     for k in 0..entries.len() {
         let e = &mut entries[k];
-        if k >= ne || !keep[k] {
+        // An active contact that has just opened (out of reach, not hidden by another
+        // feature) is evaluated once more so that the energy ledger books the second half of
+        // its last dashpot force; `evaluate` then returns no force and resets the history.
+        let opening = p.energy && k < ne && !keep[k] && e.hist.is_active() && hits[k].1 >= r;
+        if (k >= ne || !keep[k]) && !opening {
             if !e.hist.is_fresh() {
-                let bond = e.hist.bond;
-                e.hist = ContactHistory { bond, ..Default::default() };
+                e.hist = ContactHistory {
+                    fs: D::Vector::ZERO,
+                    flags: e.hist.flags & BONDED,
+                };
             }
             e.force = D::Vector::ZERO;
             continue;
         }
         let wall = &walls[e.wall as usize];
         let (cp, dist, _) = hits[k];
-        let n = if dist > 0.0 { (cp - x) / dist } else { D::Vector::from3([0.0, 0.0, -1.0]) };
+        let n = if dist > 0.0 {
+            (cp - x) / dist
+        } else {
+            D::Vector::from3([0.0, 0.0, -1.0])
+        };
         let a = cp - x;
         let vb = balls.vel[b] + D::cross_av(balls.spin[b], a);
-        let vw = wall.velocity_at(cp);
+        // Velocity of the wall's material point that is at cp now (t + Δt), taken at mid-step
+        // t + ½Δt like the ball's velocity: for a spinning wall that point was at
+        // cp − ½Δt ω×(cp − c), so subtract ½Δt ω×(ω×(cp − c)). Without this the relative
+        // velocity of a body riding a turntable is off by ½Δt ω² r and it creeps.
+        let vw = wall.velocity_at(cp)
+            - D::cross_av(
+                wall.spin_now,
+                D::cross_av(wall.spin_now, cp - wall.center()),
+            ) * (0.5 * p.dt);
         let gap = dist - r;
         let ps = PairState::<D> {
             n,
@@ -276,7 +352,12 @@ fn wall_core<D: Dim>(
             spin_n: 0.5 * D::twist(balls.spin[b] + wall.spin_now, n),
         };
         let model = p.models.get(balls.material[b], wall.material);
-        let o = evaluate(model, &ps, &mut e.hist, p.dt, p.energy);
+        let o = evaluate(model, &ps, &mut e.hist, &mut e.extra, p.dt, p.energy);
+        if opening {
+            en[1] += o.e_dash;
+            e.force = D::Vector::ZERO;
+            continue;
+        }
         // o.f acts on the wall; the ball gets the opposite.
         f_ball -= o.f;
         m_ball += D::cross_vv(a, -o.f) - o.m;
@@ -291,7 +372,11 @@ fn wall_core<D: Dim>(
         }
         let ratio = -gap / r;
         if ratio > watch.ratio {
-            *watch = OverlapWatch { ratio, ball: b, with_wall: true };
+            *watch = OverlapWatch {
+                ratio,
+                ball: b,
+                with_wall: true,
+            };
         }
     }
     (f_ball, m_ball)
@@ -328,88 +413,106 @@ pub(crate) fn gather<D: Dim>(
     let bref = &*balls;
     let wstart = &wc.start;
     let have_walls = wstart.len() == n + 1;
-    let watch = (0..n)
+    const BLOCK: usize = 512;
+    let watch = (0..n.div_ceil(BLOCK))
         .into_par_iter()
-        .with_min_len(256)
-        .map(|b| {
-            // SAFETY (all accesses through the views): index b belongs to this task.
-            let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
-            for &k in &c.jentries[c.jstart[b] as usize..c.jstart[b + 1] as usize] {
-                if c.state[k as usize] & STATE_OUT == 0 {
-                    continue;
-                }
-                let o = &c.out[k as usize];
-                f += o.f;
-                m += o.tj;
-                mag += o.f.norm();
-            }
+        .map(|blk| {
             let mut watch = OverlapWatch::default();
-            let mut en = [0.0f64; 4];
-            if have_walls {
-                let (s, e) = (wstart[b] as usize, wstart[b + 1] as usize);
-                if e > s {
-                    // SAFETY: ball b owns entries s..e.
-                    let ents = unsafe { se.range(s, e) };
-                    let (fw, mw) = ball_wall_contacts(b, bref, walls, ents, p, &mut watch, &mut en);
-                    f += fw;
-                    m += mw;
-                    for q in ents.iter() {
-                        mag += q.force.norm();
+            for b in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
+                // SAFETY (all accesses through the views): index b belongs to this task.
+                let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
+                for &k in &c.jentries[c.jstart[b] as usize..c.jstart[b + 1] as usize] {
+                    if c.state[k as usize] & STATE_OUT == 0 {
+                        continue;
                     }
+                    let o = &c.out[k as usize];
+                    f += o.f;
+                    m += o.tj;
+                    mag += o.f.norm();
                 }
-            }
-            let mb = bref.mass[b];
-            let fg = p.gravity * mb + bref.applied_force[b];
-            f += fg;
-            mag += fg.norm();
-            // SAFETY: index b is written only by this task.
-            unsafe {
-                *sf.get(b) = f;
-                *sm.get(b) = m;
-                *smag.get(b) = mag;
-                // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-                let alpha = bref.damp[b];
-                let fix = bref.fixity[b];
-                let v = bref.vel[b];
-                let w = bref.spin[b];
-                let mut fd = f;
-                let mut md = m;
-                let mut e_loc = 0.0;
-                if alpha > 0.0 {
-                    for k in 0..D::N {
-                        let fk = f.comp(k);
-                        let vk = v.comp(k);
-                        let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
-                        fd.set_comp(k, fk * (1.0 - alpha * s));
-                        e_loc += alpha * s * fk * vk;
-                    }
-                    for k in 0..<D::Ang as Vector>::DOF {
-                        let mk = m.comp(k);
-                        let wk = w.comp(k);
-                        let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
-                        md.set_comp(k, mk * (1.0 - alpha * s));
-                        e_loc += alpha * s * mk * wk;
-                    }
-                }
-                let mut a = fd / mb;
-                let mut aw = md / bref.inertia[b];
-                if fix != 0 {
-                    for k in 0..D::N {
-                        if fix & (1 << k) != 0 {
-                            a.set_comp(k, 0.0);
-                        }
-                    }
-                    for k in 0..<D::Ang as Vector>::DOF {
-                        if fix & (1 << (D::N + k)) != 0 {
-                            aw.set_comp(k, 0.0);
+                let mut en = [0.0f64; 4];
+                if have_walls {
+                    let (s, e) = (wstart[b] as usize, wstart[b + 1] as usize);
+                    if e > s {
+                        // SAFETY: ball b owns entries s..e.
+                        let ents = unsafe { se.range(s, e) };
+                        let (fw, mw) =
+                            ball_wall_contacts(b, bref, walls, ents, p, &mut watch, &mut en);
+                        f += fw;
+                        m += mw;
+                        for q in ents.iter() {
+                            mag += q.force.norm();
                         }
                     }
                 }
-                *sa.get(b) = a;
-                *sw.get(b) = aw;
-                if p.energy {
-                    // Local damping dissipates α|F_k v_k| per unit time in each degree of freedom.
-                    *sen.get(b) = [en[0], en[1], en[2], en[3], e_loc * p.dt];
+                let mb = bref.mass[b];
+                let fg = p.gravity * mb + bref.applied_force[b];
+                f += fg;
+                mag += fg.norm();
+                // SAFETY: index b is written only by this task.
+                unsafe {
+                    *sf.get(b) = f;
+                    *sm.get(b) = m;
+                    *smag.get(b) = mag;
+                    // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
+                    let alpha = bref.damp[b];
+                    let fix = bref.fixity[b];
+                    let v = bref.vel[b];
+                    let w = bref.spin[b];
+                    let mut fd = f;
+                    let mut md = m;
+                    let mut e_loc = 0.0;
+                    if alpha > 0.0 {
+                        for k in 0..D::N {
+                            let fk = f.comp(k);
+                            let vk = v.comp(k);
+                            let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
+                            fd.set_comp(k, fk * (1.0 - alpha * s));
+                        }
+                        for k in 0..<D::Ang as Vector>::DOF {
+                            let mk = m.comp(k);
+                            let wk = w.comp(k);
+                            let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
+                            md.set_comp(k, mk * (1.0 - alpha * s));
+                        }
+                    }
+                    let mut a = fd / mb;
+                    let mut aw = md / bref.inertia[b];
+                    if fix != 0 {
+                        for k in 0..D::N {
+                            if fix & (1 << k) != 0 {
+                                a.set_comp(k, 0.0);
+                            }
+                        }
+                        for k in 0..<D::Ang as Vector>::DOF {
+                            if fix & (1 << (D::N + k)) != 0 {
+                                aw.set_comp(k, 0.0);
+                            }
+                        }
+                    }
+                    *sa.get(b) = a;
+                    *sw.get(b) = aw;
+                    if p.energy && alpha > 0.0 {
+                        // Work of the damping force F_d = −α|F_k| sign(v_k): it acts in this
+                        // cycle's second half kick and the next cycle's first, so its work is
+                        // exactly F_d·v(t)Δt with the full-step velocity v(t) = v(t−½Δt) + ½Δt a(t)
+                        // (the sign is taken with the half-step velocity, as in PFC). Booking it
+                        // with the half-step velocity is wrong by O(Δt) per oscillation.
+                        for k in 0..D::N {
+                            let (fk, vk) = (f.comp(k), v.comp(k));
+                            let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
+                            e_loc += alpha * s * fk * (vk + 0.5 * p.dt * a.comp(k));
+                        }
+                        for k in 0..<D::Ang as Vector>::DOF {
+                            let (mk, wk) = (m.comp(k), w.comp(k));
+                            let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
+                            e_loc += alpha * s * mk * (wk + 0.5 * p.dt * aw.comp(k));
+                        }
+                    }
+                    if p.energy {
+                        // Local damping dissipates α|F_k v_k| per unit time in each degree of freedom.
+                        *sen.get(b) = [en[0], en[1], en[2], en[3], e_loc * p.dt];
+                    }
                 }
             }
             watch

@@ -144,7 +144,17 @@ pub enum Feature {
 }
 
 /// The spatial dimension: 2D discs of unit thickness, or 3D spheres.
-pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static {
+pub trait Dim:
+    Copy
+    + Clone
+    + Debug
+    + Default
+    + Send
+    + Sync
+    + serde::Serialize
+    + serde::de::DeserializeOwned
+    + 'static
+{
     /// Spatial dimension (2 or 3).
     const N: usize;
     const NAME: &'static str;
@@ -154,9 +164,22 @@ pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + serde::Serialize +
     /// Angular quantities: a scalar (out of plane) in 2D, a vector in 3D.
     type Ang: Vector;
     /// A rigid rotation: an angle in 2D, a unit quaternion in 3D.
-    type Rotation: Copy + Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static;
+    type Rotation: Copy
+        + Debug
+        + Send
+        + Sync
+        + serde::Serialize
+        + serde::de::DeserializeOwned
+        + 'static;
     /// Facet vertex indices.
-    type Facet: Copy + Debug + Send + Sync + AsRef<[u32]> + serde::Serialize + serde::de::DeserializeOwned + 'static;
+    type Facet: Copy
+        + Debug
+        + Send
+        + Sync
+        + AsRef<[u32]>
+        + serde::Serialize
+        + serde::de::DeserializeOwned
+        + 'static;
 
     /// Ball volume [m³] (2D: disc area × 1 m thickness [m³ per m]).
     fn ball_volume(r: f64) -> f64;
@@ -175,7 +198,18 @@ pub trait Dim: Copy + Clone + Debug + Default + Send + Sync + serde::Serialize +
     fn bend(w: Self::Ang, n: Self::Vector) -> Self::Ang;
     /// Rotate a vector lying in the old contact plane (normal `n_old`) into the new plane
     /// (normal `n_new`), then turn it about `n_new` by `twist` radians.
-    fn rotate_tangent(v: Self::Vector, n_old: Self::Vector, n_new: Self::Vector, twist: f64) -> Self::Vector;
+    fn rotate_tangent(
+        v: Self::Vector,
+        n_old: Self::Vector,
+        n_new: Self::Vector,
+        twist: f64,
+    ) -> Self::Vector;
+    /// Carry a stored shear quantity (⊥ old normal) into the plane of the new normal `n`:
+    /// project, restore the length (a rotation to first order in the normal's turn, exact in
+    /// magnitude), then turn about `n` by `twist` radians. Needs no memory of the old normal.
+    fn follow_plane(v: Self::Vector, n: Self::Vector, twist: f64) -> Self::Vector;
+    /// The same for bend moments (2D: unchanged).
+    fn follow_plane_ang(v: Self::Ang, n: Self::Vector, twist: f64) -> Self::Ang;
     /// Rotate an angular quantity the same way (bend moments stored in the contact frame).
     fn rotate_ang(w: Self::Ang, n_old: Self::Vector, n_new: Self::Vector, twist: f64) -> Self::Ang;
 
@@ -249,6 +283,20 @@ impl Dim for D2 {
     fn rotate_ang(w: f64, _o: DVec2, _n: DVec2, _t: f64) -> f64 {
         w
     }
+    #[inline]
+    fn follow_plane(v: DVec2, n: DVec2, _twist: f64) -> DVec2 {
+        // In 2D the tangent is the normal turned by 90°: keep the signed magnitude along it.
+        let t = DVec2::new(-n.y, n.x);
+        let l = v.length();
+        if l == 0.0 {
+            return v;
+        }
+        t * if v.dot(t) >= 0.0 { l } else { -l }
+    }
+    #[inline]
+    fn follow_plane_ang(w: f64, _n: DVec2, _t: f64) -> f64 {
+        w
+    }
     const ROT_IDENTITY: f64 = 0.0;
     #[inline]
     fn rot_apply(q: f64, v: DVec2) -> DVec2 {
@@ -310,7 +358,7 @@ fn rodrigues(v: DVec3, a: DVec3, b: DVec3) -> DVec3 {
 
 /// Rotation about the unit axis k by a (usually tiny) angle: Taylor series below 1e-3 rad,
 /// where the truncation error (ang⁴/24 < 5e-14) is below round-off, else sin/cos.
-#[inline]
+#[inline(always)]
 fn rot_about_small(v: DVec3, k: DVec3, ang: f64) -> DVec3 {
     if ang.abs() < 1e-3 {
         let a2 = ang * ang;
@@ -369,7 +417,11 @@ impl Dim for D3 {
         // Shortest-arc rotation n_old → n_new applied to v ⊥ n_old, in closed form:
         // R v = v − (v·n_new)/(1 + n_old·n_new) (n_old + n_new)  (no trigonometry, no sqrt).
         let c = n_old.dot(n_new);
-        let r = if c > -0.999_999 { v - (n_old + n_new) * (v.dot(n_new) / (1.0 + c)) } else { rodrigues(v, n_old, n_new) };
+        let r = if c > -0.999_999 {
+            v - (n_old + n_new) * (v.dot(n_new) / (1.0 + c))
+        } else {
+            rodrigues(v, n_old, n_new)
+        };
         let r = rot_about_small(r, n_new, twist);
         // Remove round-off drift out of the plane.
         r - n_new * r.dot(n_new)
@@ -377,6 +429,32 @@ impl Dim for D3 {
     #[inline]
     fn rotate_ang(w: DVec3, n_old: DVec3, n_new: DVec3, twist: f64) -> DVec3 {
         rot_about_small(rodrigues(w, n_old, n_new), n_new, twist)
+    }
+    #[inline(always)]
+    fn follow_plane(v: DVec3, n: DVec3, twist: f64) -> DVec3 {
+        let l2 = v.length_squared();
+        if l2 == 0.0 {
+            return v;
+        }
+        // Project onto the new plane; the normal turns by a tiny angle θ per step, so the lost
+        // length fraction is ½(v·n̂)²/|v|² = O(θ²), restored to O(θ⁴) without a square root.
+        let vn = v.dot(n);
+        let p = (v - n * vn) * (1.0 + 0.5 * vn * vn / l2);
+        if twist == 0.0 {
+            return p;
+        }
+        // Turn about n̂ (p ⊥ n̂): p cos φ + (n̂ × p) sin φ.
+        if twist.abs() < 1e-3 {
+            let a2 = twist * twist;
+            p * (1.0 - 0.5 * a2) + n.cross(p) * (twist * (1.0 - a2 / 6.0))
+        } else {
+            let (s, c) = twist.sin_cos();
+            p * c + n.cross(p) * s
+        }
+    }
+    #[inline]
+    fn follow_plane_ang(w: DVec3, n: DVec3, twist: f64) -> DVec3 {
+        Self::follow_plane(w, n, twist)
     }
     const ROT_IDENTITY: DQuat = DQuat::IDENTITY;
     #[inline]
@@ -501,21 +579,47 @@ mod tests {
     #[test]
     fn triangle_features() {
         let v = [DVec3::ZERO, DVec3::X, DVec3::Y];
-        assert_eq!(D3::closest_on_facet(DVec3::new(0.2, 0.2, 1.0), &v).1, Feature::Face);
-        assert_eq!(D3::closest_on_facet(DVec3::new(0.5, -1.0, 1.0), &v).1, Feature::Edge(0, 1));
-        assert_eq!(D3::closest_on_facet(DVec3::new(-1.0, 0.5, 1.0), &v).1, Feature::Edge(0, 2));
-        assert_eq!(D3::closest_on_facet(DVec3::new(1.0, 1.0, 0.0), &v).1, Feature::Edge(1, 2));
-        assert_eq!(D3::closest_on_facet(DVec3::new(-1.0, -1.0, 0.0), &v).1, Feature::Vertex(0));
-        assert_eq!(D3::closest_on_facet(DVec3::new(2.0, -0.1, 0.0), &v).1, Feature::Vertex(1));
+        assert_eq!(
+            D3::closest_on_facet(DVec3::new(0.2, 0.2, 1.0), &v).1,
+            Feature::Face
+        );
+        assert_eq!(
+            D3::closest_on_facet(DVec3::new(0.5, -1.0, 1.0), &v).1,
+            Feature::Edge(0, 1)
+        );
+        assert_eq!(
+            D3::closest_on_facet(DVec3::new(-1.0, 0.5, 1.0), &v).1,
+            Feature::Edge(0, 2)
+        );
+        assert_eq!(
+            D3::closest_on_facet(DVec3::new(1.0, 1.0, 0.0), &v).1,
+            Feature::Edge(1, 2)
+        );
+        assert_eq!(
+            D3::closest_on_facet(DVec3::new(-1.0, -1.0, 0.0), &v).1,
+            Feature::Vertex(0)
+        );
+        assert_eq!(
+            D3::closest_on_facet(DVec3::new(2.0, -0.1, 0.0), &v).1,
+            Feature::Vertex(1)
+        );
         let (p, _) = D3::closest_on_facet(DVec3::new(0.2, 0.3, 5.0), &v);
         assert!((p - DVec3::new(0.2, 0.3, 0.0)).length() < 1e-15);
     }
 
     #[test]
     fn det_sum_is_thread_independent() {
-        let v: Vec<f64> = (0..100_000).map(|i| (i as f64).sin() * 1e-3 + 1.0).collect();
-        let p1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let p2 = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let v: Vec<f64> = (0..100_000)
+            .map(|i| (i as f64).sin() * 1e-3 + 1.0)
+            .collect();
+        let p1 = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let p2 = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         let a = p1.install(|| det_sum(&v, |x| *x));
         let b = p2.install(|| det_sum(&v, |x| *x));
         assert_eq!(a.to_bits(), b.to_bits());

@@ -36,9 +36,23 @@ pub enum Timestep {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StepError {
     #[error("ball {ball_id} has a non-finite {what} at step {step} (t = {time:.6e} s): the timestep ({dt:.3e} s) is probably too large for the contact stiffness")]
-    NotFinite { ball_id: u32, what: &'static str, step: u64, time: f64, dt: f64 },
+    NotFinite {
+        ball_id: u32,
+        what: &'static str,
+        step: u64,
+        time: f64,
+        dt: f64,
+    },
     #[error("ball {ball_id} overlaps {with} by {ratio:.3} of its radius at step {step} (t = {time:.6e} s), above the limit {limit}: the timestep ({dt:.3e} s) is probably too large, or the stiffness too low for the load")]
-    Overlap { ball_id: u32, with: &'static str, ratio: f64, limit: f64, step: u64, time: f64, dt: f64 },
+    Overlap {
+        ball_id: u32,
+        with: &'static str,
+        ratio: f64,
+        limit: f64,
+        step: u64,
+        time: f64,
+        dt: f64,
+    },
 }
 
 /// Running totals of energy (J) when tracking is on.
@@ -70,7 +84,10 @@ impl EnergyReport {
     /// Mechanical energy plus what was dissipated, minus the boundary work: constant when the
     /// books balance.
     pub fn total(&self) -> f64 {
-        self.kinetic_translational + self.kinetic_rotational + self.gravitational + self.strain
+        self.kinetic_translational
+            + self.kinetic_rotational
+            + self.gravitational
+            + self.strain
             + self.ledger.slip
             + self.ledger.dashpot
             + self.ledger.local_damping
@@ -133,6 +150,8 @@ pub struct World<D: Dim> {
     pair_energy: Vec<[f64; 3]>,
     #[serde(skip)]
     ball_energy: Vec<[f64; 5]>,
+    #[serde(skip)]
+    xr: Vec<(D::Vector, f64)>,
 }
 
 impl<D: Dim> World<D> {
@@ -160,6 +179,7 @@ impl<D: Dim> World<D> {
             strain_energy: 0.0,
             pair_energy: vec![],
             ball_energy: vec![],
+            xr: vec![],
         }
     }
 
@@ -200,7 +220,8 @@ impl<D: Dim> World<D> {
         }
         let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
         self.contacts.rebuild(pairs, self.balls.len());
-        self.wall_contacts.rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
+        self.wall_contacts
+            .rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
         self.ref_pos.clone_from(&self.balls.pos);
         for w in &mut self.walls {
             w.mark_rebuilt();
@@ -238,17 +259,39 @@ impl<D: Dim> World<D> {
             .with_min_len(1024)
             .map(|(a, b)| (*a - *b).norm2())
             .reduce(|| 0.0, f64::max);
-        let wall_move = self.walls.iter().map(|w| w.moved_since_rebuild()).fold(0.0, f64::max);
+        let wall_move = self
+            .walls
+            .iter()
+            .map(|w| w.moved_since_rebuild())
+            .fold(0.0, f64::max);
         max_d2.sqrt() + wall_move > 0.5 * self.skin
     }
 
     /// Compute forces and damped accelerations at the current state.
     fn compute_forces(&mut self) -> Result<(), StepError> {
         let t0 = Instant::now();
-        let params = ForceParams::<D> { models: &self.models, gravity: self.gravity, dt: self.dt, energy: self.track_energy };
-        let w1 = pair_pass(&mut self.balls, &mut self.contacts, &params, &mut self.pair_energy);
+        let params = ForceParams::<D> {
+            models: &self.models,
+            gravity: self.gravity,
+            dt: self.dt,
+            energy: self.track_energy,
+        };
+        let w1 = pair_pass(
+            &mut self.balls,
+            &mut self.contacts,
+            &params,
+            &mut self.pair_energy,
+            &mut self.xr,
+        );
         let t1 = Instant::now();
-        let w2 = gather(&mut self.balls, &self.contacts, &mut self.wall_contacts, &self.walls, &params, &mut self.ball_energy);
+        let w2 = gather(
+            &mut self.balls,
+            &self.contacts,
+            &mut self.wall_contacts,
+            &self.walls,
+            &params,
+            &mut self.ball_energy,
+        );
         self.timers.pair_forces += (t1 - t0).as_secs_f64();
         self.timers.gather += t1.elapsed().as_secs_f64();
         // Wall reactions, summed in a fixed order.
@@ -304,15 +347,23 @@ impl<D: Dim> World<D> {
         let track = self.track_energy;
         self.track_energy = false;
         let saved_hist = self.contacts.hist.clone();
-        let saved_wall: Vec<_> = self.wall_contacts.entries.iter().map(|e| e.hist).collect();
+        let saved_extra = self.contacts.extra.clone();
+        let saved_wall: Vec<_> = self
+            .wall_contacts
+            .entries
+            .iter()
+            .map(|e| (e.hist, e.extra))
+            .collect();
         self.dt = 0.0;
         let r = self.compute_forces();
         self.dt = dt;
         self.track_energy = track;
         // Restore the histories: the priming evaluation must not count as a cycle.
         self.contacts.hist = saved_hist;
-        for (e, h) in self.wall_contacts.entries.iter_mut().zip(saved_wall) {
+        self.contacts.extra = saved_extra;
+        for (e, (h, x)) in self.wall_contacts.entries.iter_mut().zip(saved_wall) {
             e.hist = h;
+            e.extra = x;
         }
         r?;
         self.primed = true;
@@ -384,7 +435,11 @@ impl<D: Dim> World<D> {
         let bad = (0..self.balls.len())
             .into_par_iter()
             .with_min_len(2048)
-            .find_first(|&i| !(self.balls.pos[i].is_finite_vec() && self.balls.vel[i].is_finite_vec() && self.balls.spin[i].is_finite_vec()));
+            .find_first(|&i| {
+                !(self.balls.pos[i].is_finite_vec()
+                    && self.balls.vel[i].is_finite_vec()
+                    && self.balls.spin[i].is_finite_vec())
+            });
         if let Some(i) = bad {
             let what = if !self.balls.pos[i].is_finite_vec() {
                 "position"
@@ -393,7 +448,13 @@ impl<D: Dim> World<D> {
             } else {
                 "angular velocity"
             };
-            return Err(StepError::NotFinite { ball_id: self.balls.id[i], what, step: self.steps, time: self.time, dt: self.dt });
+            return Err(StepError::NotFinite {
+                ball_id: self.balls.id[i],
+                what,
+                step: self.steps,
+                time: self.time,
+                dt: self.dt,
+            });
         }
         Ok(())
     }
@@ -432,7 +493,10 @@ impl<D: Dim> World<D> {
 
     /// Reset accumulated displacements to zero.
     pub fn reset_displacements(&mut self) {
-        self.balls.disp.iter_mut().for_each(|d| *d = D::Vector::ZERO);
+        self.balls
+            .disp
+            .iter_mut()
+            .for_each(|d| *d = D::Vector::ZERO);
     }
 
     /// Unbalanced-force ratios of the last force evaluation, over balls with a free
@@ -455,13 +519,22 @@ impl<D: Dim> World<D> {
             return Ratios::default();
         }
         let ma = sa / cnt as f64;
-        Ratios { mean: su / cnt as f64 / ma, max: mx / ma }
+        Ratios {
+            mean: su / cnt as f64 / ma,
+            max: mx / ma,
+        }
     }
 
     /// Cycle until the mean unbalanced-force ratio is at most `mean_ratio` (and, if given,
     /// the maximum ratio at most `max_ratio`), or `max_steps` cycles. Returns the cycles run
     /// and whether the criterion was met.
-    pub fn solve(&mut self, mean_ratio: f64, max_ratio: Option<f64>, max_steps: u64, mut progress: impl FnMut(u64, Ratios)) -> Result<(u64, bool), StepError> {
+    pub fn solve(
+        &mut self,
+        mean_ratio: f64,
+        max_ratio: Option<f64>,
+        max_steps: u64,
+        mut progress: impl FnMut(u64, Ratios),
+    ) -> Result<(u64, bool), StepError> {
         for k in 1..=max_steps {
             self.step()?;
             let r = self.ratios();
@@ -485,20 +558,28 @@ impl<D: Dim> World<D> {
         let mut kt = vec![D::Vector::ZERO; n];
         let mut kr = vec![D::Ang::ZERO; n];
         let mut touched = vec![false; n];
-        let eff = |k: f64, coef: DashpotCoefficients, ratio_of: fn(DashpotCoefficients) -> f64, mass: f64| -> f64 {
+        let eff = |k: f64,
+                   coef: DashpotCoefficients,
+                   ratio_of: fn(DashpotCoefficients) -> f64,
+                   mass: f64|
+         -> f64 {
             let beta = match coef {
                 DashpotCoefficients::None => 0.0,
                 DashpotCoefficients::Ratio { .. } => ratio_of(coef),
-                DashpotCoefficients::Absolute { .. } => ratio_of(coef) / (2.0 * (mass * k).sqrt()).max(1e-300),
+                DashpotCoefficients::Absolute { .. } => {
+                    ratio_of(coef) / (2.0 * (mass * k).sqrt()).max(1e-300)
+                }
             };
             k / ((1.0 + beta * beta).sqrt() - beta).powi(2)
         };
         let rn = |c: DashpotCoefficients| match c {
-            DashpotCoefficients::Ratio { normal, .. } | DashpotCoefficients::Absolute { normal, .. } => normal,
+            DashpotCoefficients::Ratio { normal, .. }
+            | DashpotCoefficients::Absolute { normal, .. } => normal,
             DashpotCoefficients::None => 0.0,
         };
         let rs = |c: DashpotCoefficients| match c {
-            DashpotCoefficients::Ratio { shear, .. } | DashpotCoefficients::Absolute { shear, .. } => shear,
+            DashpotCoefficients::Ratio { shear, .. }
+            | DashpotCoefficients::Absolute { shear, .. } => shear,
             DashpotCoefficients::None => 0.0,
         };
         let mut add = |i: usize, nrm: D::Vector, knv: f64, ksv: f64, krv: f64, r: f64| {
@@ -528,9 +609,17 @@ impl<D: Dim> World<D> {
             let (kn, ks) = tangent_stiffness::<D>(m, b.radius[i], b.radius[j], ov);
             let mc = b.mass[i] * b.mass[j] / (b.mass[i] + b.mass[j]);
             let kne = eff(kn, m.dashpot.coefficients, rn, mc);
-            let kse = if ks > 0.0 { eff(ks, m.dashpot.coefficients, rs, mc) } else { 0.0 };
+            let kse = if ks > 0.0 {
+                eff(ks, m.dashpot.coefficients, rs, mc)
+            } else {
+                0.0
+            };
             let rb = crate::contact::law::effective_radius(b.radius[i], b.radius[j]);
-            let krv = if m.rolling_friction > 0.0 { ks * rb * rb } else { 0.0 };
+            let krv = if m.rolling_friction > 0.0 {
+                ks * rb * rb
+            } else {
+                0.0
+            };
             add(i, nrm, kne, kse, krv, b.radius[i]);
             add(j, nrm, kne, kse, krv, b.radius[j]);
         }
@@ -543,11 +632,22 @@ impl<D: Dim> World<D> {
                 let d = e.point - b.pos[bi];
                 let dist = d.norm();
                 let nrm = d / dist;
-                let m = self.models.get(b.material[bi], self.walls[e.wall as usize].material);
-                let (kn, ks) = tangent_stiffness::<D>(m, b.radius[bi], f64::INFINITY, b.radius[bi] - dist);
+                let m = self
+                    .models
+                    .get(b.material[bi], self.walls[e.wall as usize].material);
+                let (kn, ks) =
+                    tangent_stiffness::<D>(m, b.radius[bi], f64::INFINITY, b.radius[bi] - dist);
                 let kne = eff(kn, m.dashpot.coefficients, rn, b.mass[bi]);
-                let kse = if ks > 0.0 { eff(ks, m.dashpot.coefficients, rs, b.mass[bi]) } else { 0.0 };
-                let krv = if m.rolling_friction > 0.0 { ks * b.radius[bi].powi(2) } else { 0.0 };
+                let kse = if ks > 0.0 {
+                    eff(ks, m.dashpot.coefficients, rs, b.mass[bi])
+                } else {
+                    0.0
+                };
+                let krv = if m.rolling_friction > 0.0 {
+                    ks * b.radius[bi].powi(2)
+                } else {
+                    0.0
+                };
                 add(bi, nrm, kne, kse, krv, b.radius[bi]);
             }
         }

@@ -2,8 +2,8 @@
 //! (VALIDATION.md). One test binary, one module per case.
 
 mod verification {
-    pub mod common;
     mod chung_ooi;
+    pub mod common;
     mod determinism;
     mod energy;
     mod guard;

@@ -6,7 +6,9 @@
 //! the opposite. Shear forces are stored in global coordinates and rotated into the new contact
 //! plane each cycle (MODELS.md §0.1).
 
-use super::model::{ContactModel, DashpotCoefficients, FrictionBasis, LinMode, NormalLaw, Stiffness};
+use super::model::{
+    ContactModel, DashpotCoefficients, FrictionBasis, LinMode, NormalLaw, Stiffness,
+};
 use crate::math::{Dim, Vector};
 
 /// Contact is active (touching) this cycle.
@@ -19,32 +21,26 @@ pub const ROLL_SLIP: u8 = 4;
 /// Bond slot value meaning "no bond".
 pub const NO_BOND: u32 = u32::MAX;
 
-/// What a contact remembers between cycles (and across neighbour-list rebuilds).
+/// The pair carries a bond (parallel bond, contact bond or smooth joint): it is evaluated
+/// every cycle whatever its gap, and kept across neighbour-list rebuilds.
+pub const BONDED: u8 = 8;
+
+/// What a contact remembers between cycles, hot part: read and written every cycle of every
+/// touching contact, so it is kept small (32 bytes in 3D).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
 pub struct ContactHistory<D: Dim> {
     /// Shear spring force [N], global coordinates, in the contact plane.
     pub fs: D::Vector,
-    /// Rolling-resistance moment [N·m].
-    pub mr: D::Ang,
-    /// Contact normal of the last active cycle (zero when it was not active).
-    pub n: D::Vector,
-    /// Elastic normal force of the last cycle [N] (compression positive).
-    pub fn_el: f64,
+    /// [`ACTIVE`], [`SLIDING`], [`ROLL_SLIP`], [`BONDED`].
     pub flags: u8,
-    /// Index of a bond in the world's bond store, or [`NO_BOND`].
-    pub bond: u32,
 }
 
 impl<D: Dim> Default for ContactHistory<D> {
     fn default() -> Self {
         ContactHistory {
             fs: D::Vector::ZERO,
-            mr: D::Ang::ZERO,
-            n: D::Vector::ZERO,
-            fn_el: 0.0,
             flags: 0,
-            bond: NO_BOND,
         }
     }
 }
@@ -58,10 +54,43 @@ impl<D: Dim> ContactHistory<D> {
     pub fn is_sliding(&self) -> bool {
         self.flags & SLIDING != 0
     }
+    #[inline]
+    pub fn is_bonded(&self) -> bool {
+        self.flags & BONDED != 0
+    }
     /// Whether the history carries anything worth keeping across a rebuild.
     #[inline]
     pub fn is_fresh(&self) -> bool {
-        self.flags == 0 && self.bond == NO_BOND
+        self.flags == 0
+    }
+}
+
+/// What a contact remembers, cold part: only touched by the models and options that need it
+/// (rolling resistance, incremental normal force, energy tracking, bonds).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct ContactExtra<D: Dim> {
+    /// Rolling-resistance moment [N·m] (rrlinear).
+    pub mr: D::Ang,
+    /// Elastic normal force of the last cycle [N] (compression positive), kept for the
+    /// incremental normal law (`LinMode::Incremental`).
+    pub fn_el: f64,
+    /// Dashpot force on piece 2 of the last cycle [N], kept when energy is tracked: the
+    /// ledger books dashpot work with the trapezoid rule over the step,
+    /// ½(F_old + F_new)·V_c Δt, which is what the velocity-Verlet kicks actually do.
+    pub fd: D::Vector,
+    /// Index of a bond in the world's bond store, or [`NO_BOND`].
+    pub bond: u32,
+}
+
+impl<D: Dim> Default for ContactExtra<D> {
+    fn default() -> Self {
+        ContactExtra {
+            mr: D::Ang::ZERO,
+            fn_el: 0.0,
+            fd: D::Vector::ZERO,
+            bond: NO_BOND,
+        }
     }
 }
 
@@ -117,7 +146,11 @@ pub fn linear_stiffness<D: Dim>(s: &Stiffness, r1: f64, r2: f64) -> (f64, f64) {
     match *s {
         Stiffness::Direct { kn, ks } => (kn, ks),
         Stiffness::Deformability { emod, kratio } => {
-            let (r, l) = if r2.is_finite() { (r1.min(r2), r1 + r2) } else { (r1, r1) };
+            let (r, l) = if r2.is_finite() {
+                (r1.min(r2), r1 + r2)
+            } else {
+                (r1, r1)
+            };
             let kn = D::contact_area(r) * emod / l;
             (kn, kn / kratio)
         }
@@ -144,33 +177,67 @@ pub fn evaluate<D: Dim>(
     m: &ContactModel,
     p: &PairState<D>,
     h: &mut ContactHistory<D>,
+    x: &mut ContactExtra<D>,
     dt: f64,
     energy: bool,
 ) -> ContactOutput<D> {
+    if energy {
+        evaluate_impl::<D, true>(m, p, h, x, dt)
+    } else {
+        evaluate_impl::<D, false>(m, p, h, x, dt)
+    }
+}
+
+#[inline(always)]
+fn evaluate_impl<D: Dim, const ENERGY: bool>(
+    m: &ContactModel,
+    p: &PairState<D>,
+    h: &mut ContactHistory<D>,
+    x: &mut ContactExtra<D>,
+    dt: f64,
+) -> ContactOutput<D> {
+    let energy = ENERGY;
     let overlap = -p.gap;
     if overlap < 0.0 {
         // Not touching: the linear and Hertz parts carry nothing and forget their history.
-        let bond = h.bond;
-        *h = ContactHistory { bond, ..Default::default() };
-        return ContactOutput::default();
+        // The dashpot force of the last active cycle still acts in this step's first half
+        // kick: book the second half of its trapezoid (a non-zero dashpot force at
+        // separation is common: the full normal dashpot is tensile there).
+        let mut out = ContactOutput::default();
+        if h.is_active() {
+            if energy {
+                out.e_dash = -0.5 * x.fd.dot(p.vc) * dt;
+            }
+            x.mr = D::Ang::ZERO;
+            x.fn_el = 0.0;
+            x.fd = D::Vector::ZERO;
+        }
+        *h = ContactHistory {
+            fs: D::Vector::ZERO,
+            flags: h.flags & BONDED,
+        };
+        return out;
     }
     let n = p.n;
     let was_active = h.is_active();
     if was_active {
         let twist = p.spin_n * dt;
-        h.fs = D::rotate_tangent(h.fs, h.n, n, twist);
+        h.fs = D::follow_plane(h.fs, n, twist);
         if m.rolling_friction > 0.0 {
-            h.mr = D::bend(D::rotate_ang(h.mr, h.n, n, twist), n);
+            x.mr = D::follow_plane_ang(x.mr, n, twist);
         }
     } else {
         h.fs = D::Vector::ZERO;
-        h.mr = D::Ang::ZERO;
-        h.fn_el = 0.0;
+        if m.rolling_friction > 0.0 || m.lin_mode == LinMode::Incremental || ENERGY {
+            x.mr = D::Ang::ZERO;
+            x.fn_el = 0.0;
+            x.fd = D::Vector::ZERO;
+        }
     }
     let vn = p.vc.dot(n);
     let ddn = -vn * dt; // normal displacement increment, positive when approaching
     let dds = (p.vc - n * vn) * dt; // shear displacement increment of 2 w.r.t. 1
-    // PFC activation correction: only the part of the step spent in contact counts.
+                                    // PFC activation correction: only the part of the step spent in contact counts.
     let c = if !was_active && m.activation_correction && ddn > 0.0 {
         (overlap / ddn).min(1.0)
     } else {
@@ -182,13 +249,17 @@ pub fn evaluate<D: Dim>(
             let (kn, ks) = linear_stiffness::<D>(s, p.r1, p.r2);
             let f = match m.lin_mode {
                 LinMode::Absolute => kn * overlap,
-                LinMode::Incremental => h.fn_el + kn * c * ddn,
+                LinMode::Incremental => x.fn_el + kn * c * ddn,
             };
             (f.max(0.0), kn, ks)
         }
         NormalLaw::Hertz { e_star, g_star } => {
             let sq = (effective_radius(p.r1, p.r2) * overlap).sqrt();
-            (4.0 / 3.0 * e_star * sq * overlap, 2.0 * e_star * sq, 8.0 * g_star * sq)
+            (
+                4.0 / 3.0 * e_star * sq * overlap,
+                2.0 * e_star * sq,
+                8.0 * g_star * sq,
+            )
         }
     };
 
@@ -199,15 +270,20 @@ pub fn evaluate<D: Dim>(
     let (cn, cs) = match m.dashpot.coefficients {
         DashpotCoefficients::None => (0.0, 0.0),
         DashpotCoefficients::Absolute { normal, shear } => (normal, shear),
-        DashpotCoefficients::Ratio { normal, shear } => {
-            (2.0 * normal * (p.mass * kn).sqrt(), 2.0 * shear * (p.mass * ks).sqrt())
-        }
+        DashpotCoefficients::Ratio { normal, shear } => (
+            2.0 * normal * (p.mass * kn).sqrt(),
+            2.0 * shear * (p.mass * ks).sqrt(),
+        ),
     };
     let mut fdn = -cn * vn;
     if m.dashpot.normal_no_tension && fn_el + fdn < 0.0 {
         fdn = -fn_el;
     }
-    let mut fds = if cs > 0.0 { (p.vc - n * vn) * (-cs) } else { D::Vector::ZERO };
+    let mut fds = if cs > 0.0 {
+        (p.vc - n * vn) * (-cs)
+    } else {
+        D::Vector::ZERO
+    };
 
     // Coulomb slip.
     let fn_lim = match m.friction_basis {
@@ -239,7 +315,7 @@ pub fn evaluate<D: Dim>(
         let rbar = effective_radius(p.r1, p.r2);
         let kr = ks * rbar * rbar;
         let dth = D::bend(p.dw, n) * (dt * c);
-        let mr_old = h.mr;
+        let mr_old = x.mr;
         let trial = mr_old - dth * kr;
         let lim = m.rolling_friction * rbar * fn_el;
         let tn = trial.norm();
@@ -257,13 +333,32 @@ pub fn evaluate<D: Dim>(
         }
     }
 
-    let mut out = ContactOutput { f: n * (fn_el + fdn) + fs + fds, m: mr, ..Default::default() };
+    let fd = if ENERGY {
+        n * fdn + fds
+    } else {
+        D::Vector::ZERO
+    };
+    let mut out = ContactOutput {
+        f: n * (fn_el + fdn) + fs + fds,
+        m: mr,
+        ..Default::default()
+    };
     if energy {
         let es_new = if ks > 0.0 { 0.5 * fs.norm2() / ks } else { 0.0 };
-        let es_old = if ks > 0.0 { 0.5 * fs_old.norm2() / ks } else { 0.0 };
+        let es_old = if ks > 0.0 {
+            0.5 * fs_old.norm2() / ks
+        } else {
+            0.0
+        };
         let w_shear = (fs_old + fs).dot(dds) * 0.5;
         out.e_slip = -w_shear - (es_new - es_old) + e_roll;
-        out.e_dash = -(fdn * vn * dt) - fds.dot(dds);
+        // Velocity Verlet applies a force evaluated at step k in the second half kick of
+        // step k and the first of step k+1, so its work is exactly F_k·V_c(t_k)Δt with the
+        // full-step velocity; summed over steps that equals the trapezoid rule
+        // ½(F_{k−1} + F_k)·V_c(t_{k−½})Δt used here (V_c is the half-step velocity, as for
+        // the shear spring above). Booking F_k·V_c(t_{k−½})Δt instead is wrong by
+        // O(ω_n Δt) of each impact's dissipation.
+        out.e_dash = -0.5 * (x.fd + fd).dot(p.vc) * dt;
         let e_normal = match m.normal {
             NormalLaw::Linear(_) => 0.5 * fn_el * fn_el / kn,
             NormalLaw::Hertz { .. } => 0.4 * fn_el * overlap,
@@ -271,9 +366,15 @@ pub fn evaluate<D: Dim>(
         out.e_strain = e_normal + es_new + e_roll_strain;
     }
     h.fs = fs;
-    h.mr = mr;
-    h.n = n;
-    h.fn_el = fn_el;
-    h.flags = flags;
+    h.flags = flags | (h.flags & BONDED);
+    if m.rolling_friction > 0.0 {
+        x.mr = mr;
+    }
+    if m.lin_mode == LinMode::Incremental {
+        x.fn_el = fn_el;
+    }
+    if ENERGY {
+        x.fd = fd;
+    }
     out
 }

@@ -51,7 +51,13 @@ impl BallGrid {
             .collect();
         pairs.sort_unstable();
         let (keys, order) = pairs.into_iter().unzip();
-        BallGrid { cell, origin, dim, keys, order }
+        BallGrid {
+            cell,
+            origin,
+            dim,
+            keys,
+            order,
+        }
     }
 
     #[inline]
@@ -67,7 +73,11 @@ impl BallGrid {
     #[inline]
     pub fn for_each_near(&self, p: [f64; 3], mut f: impl FnMut(u32)) {
         let c = self.coords(p);
-        let (zr, yr) = if self.dim == 3 { (-1..=1, -1..=1) } else { (0..=0, -1..=1) };
+        let (zr, yr) = if self.dim == 3 {
+            (-1..=1, -1..=1)
+        } else {
+            (0..=0, -1..=1)
+        };
         for dz in zr {
             let z = c[2] + dz;
             if !(0..=MAXC).contains(&z) {

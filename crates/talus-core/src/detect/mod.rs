@@ -4,7 +4,7 @@
 
 pub mod grid;
 
-use crate::contact::ContactHistory;
+use crate::contact::{ContactExtra, ContactHistory};
 use crate::math::{Dim, Vector};
 use crate::walls::Wall;
 use grid::BallGrid;
@@ -28,6 +28,8 @@ pub struct BallContacts<D: Dim> {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
     pub hist: Vec<ContactHistory<D>>,
+    /// Cold per-pair state (rolling moment, incremental normal force, bond index).
+    pub extra: Vec<ContactExtra<D>>,
     pub(crate) out: Vec<PairForce<D>>,
     /// Compact per-pair state read on the hot path: [`STATE_OUT`], [`STATE_HIST`].
     pub(crate) state: Vec<u8>,
@@ -45,6 +47,7 @@ pub struct WallContact<D: Dim> {
     pub wall: u32,
     pub facet: u32,
     pub hist: ContactHistory<D>,
+    pub extra: ContactExtra<D>,
     /// Force exerted by the ball on the wall in the last cycle [N].
     pub force: D::Vector,
     /// Contact point of the last cycle [m].
@@ -109,46 +112,54 @@ impl<D: Dim> BallContacts<D> {
     /// Replace the pair list by `pairs` (sorted), carrying history from the old list; old
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
-        let mut ni = Vec::with_capacity(pairs.len());
-        let mut nj = Vec::with_capacity(pairs.len());
-        let mut nh = Vec::with_capacity(pairs.len());
+        let cap = pairs.len();
+        let mut ni = Vec::with_capacity(cap);
+        let mut nj = Vec::with_capacity(cap);
+        let mut nh = Vec::with_capacity(cap);
+        let mut nx = Vec::with_capacity(cap);
         let mut o = 0usize;
         let old_n = self.i.len();
-        let push_old = |k: usize, ni: &mut Vec<u32>, nj: &mut Vec<u32>, nh: &mut Vec<ContactHistory<D>>| {
-            ni.push(self.i[k]);
-            nj.push(self.j[k]);
-            nh.push(self.hist[k]);
-        };
         for (i, j) in pairs {
             let key = pair_key(i, j);
             while o < old_n && pair_key(self.i[o], self.j[o]) < key {
-                if self.hist[o].bond != crate::contact::law::NO_BOND {
-                    push_old(o, &mut ni, &mut nj, &mut nh);
+                if self.hist[o].is_bonded() {
+                    ni.push(self.i[o]);
+                    nj.push(self.j[o]);
+                    nh.push(self.hist[o]);
+                    nx.push(self.extra[o]);
                 }
                 o += 1;
             }
+            ni.push(i);
+            nj.push(j);
             if o < old_n && pair_key(self.i[o], self.j[o]) == key {
-                ni.push(i);
-                nj.push(j);
                 nh.push(self.hist[o]);
+                nx.push(self.extra[o]);
                 o += 1;
             } else {
-                ni.push(i);
-                nj.push(j);
                 nh.push(ContactHistory::default());
+                nx.push(ContactExtra::default());
             }
         }
         while o < old_n {
-            if self.hist[o].bond != crate::contact::law::NO_BOND {
-                push_old(o, &mut ni, &mut nj, &mut nh);
+            if self.hist[o].is_bonded() {
+                ni.push(self.i[o]);
+                nj.push(self.j[o]);
+                nh.push(self.hist[o]);
+                nx.push(self.extra[o]);
             }
             o += 1;
         }
         self.i = ni;
         self.j = nj;
         self.hist = nh;
+        self.extra = nx;
         self.out = vec![PairForce::default(); self.i.len()];
-        self.state = self.hist.iter().map(|h| if h.is_fresh() { 0 } else { STATE_HIST }).collect();
+        self.state = self
+            .hist
+            .iter()
+            .map(|h| if h.is_fresh() { 0 } else { STATE_HIST })
+            .collect();
         self.build_csr(nballs);
     }
 
@@ -178,18 +189,24 @@ impl<D: Dim> BallContacts<D> {
     /// Renumber balls after a permutation or deletion: `map[old] = Some(new)`. Pairs that lose
     /// a ball are dropped. The list is re-sorted and the CSR rebuilt.
     pub fn remap(&mut self, map: &[Option<u32>], nballs: usize) {
-        let mut v: Vec<(u32, u32, ContactHistory<D>)> = Vec::with_capacity(self.i.len());
+        let mut v: Vec<(u32, u32, ContactHistory<D>, ContactExtra<D>)> =
+            Vec::with_capacity(self.i.len());
         for k in 0..self.i.len() {
             if let (Some(a), Some(b)) = (map[self.i[k] as usize], map[self.j[k] as usize]) {
-                v.push((a.min(b), a.max(b), self.hist[k]));
+                v.push((a.min(b), a.max(b), self.hist[k], self.extra[k]));
             }
         }
         v.sort_unstable_by_key(|x| pair_key(x.0, x.1));
         self.i = v.iter().map(|x| x.0).collect();
         self.j = v.iter().map(|x| x.1).collect();
         self.hist = v.iter().map(|x| x.2).collect();
+        self.extra = v.iter().map(|x| x.3).collect();
         self.out = vec![PairForce::default(); self.i.len()];
-        self.state = self.hist.iter().map(|h| if h.is_fresh() { 0 } else { STATE_HIST }).collect();
+        self.state = self
+            .hist
+            .iter()
+            .map(|h| if h.is_fresh() { 0 } else { STATE_HIST })
+            .collect();
         self.build_csr(nballs);
     }
 
@@ -226,18 +243,24 @@ impl<D: Dim> WallContacts<D> {
                         wall.candidates(pos[b], radius[b] + skin, &mut cand);
                         for &f in &cand {
                             let key = ((w as u64) << 32) | f as u64;
-                            while oi < olds.len() && (((olds[oi].wall as u64) << 32) | olds[oi].facet as u64) < key {
+                            while oi < olds.len()
+                                && (((olds[oi].wall as u64) << 32) | olds[oi].facet as u64) < key
+                            {
                                 oi += 1;
                             }
-                            let hist = if oi < olds.len() && olds[oi].wall == w as u32 && olds[oi].facet == f {
-                                olds[oi].hist
+                            let (hist, extra) = if oi < olds.len()
+                                && olds[oi].wall == w as u32
+                                && olds[oi].facet == f
+                            {
+                                (olds[oi].hist, olds[oi].extra)
                             } else {
-                                ContactHistory::default()
+                                (ContactHistory::default(), ContactExtra::default())
                             };
                             out.push(WallContact {
                                 wall: w as u32,
                                 facet: f,
                                 hist,
+                                extra,
                                 force: D::Vector::ZERO,
                                 point: D::Vector::ZERO,
                             });
@@ -268,8 +291,9 @@ impl<D: Dim> WallContacts<D> {
         let mut per: Vec<Vec<WallContact<D>>> = vec![Vec::new(); nballs];
         for b in 0..self.start.len().saturating_sub(1) {
             if let Some(nb) = map[b] {
-                per[nb as usize]
-                    .extend_from_slice(&self.entries[self.start[b] as usize..self.start[b + 1] as usize]);
+                per[nb as usize].extend_from_slice(
+                    &self.entries[self.start[b] as usize..self.start[b + 1] as usize],
+                );
             }
         }
         let mut start = Vec::with_capacity(nballs + 1);
@@ -294,11 +318,15 @@ mod tests {
     fn pairs_match_brute_force() {
         let mut s = 12345u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         let n = 600;
-        let pos: Vec<DVec3> = (0..n).map(|_| DVec3::new(rnd(), rnd(), rnd() * 0.5)).collect();
+        let pos: Vec<DVec3> = (0..n)
+            .map(|_| DVec3::new(rnd(), rnd(), rnd() * 0.5))
+            .collect();
         let rad: Vec<f64> = (0..n).map(|_| 0.01 + 0.03 * rnd()).collect();
         let skin = 0.01;
         let got = find_pairs::<D3>(&pos, &rad, skin);

@@ -5,11 +5,13 @@
 use talus_core::*;
 
 /// Golden hash of `scene()` after `STEPS` cycles (x86-64, IEEE f64, no FMA contraction).
-const GOLDEN: u64 = 0x1925fcbb32c548e9;
+const GOLDEN: u64 = 0x8f9c5a4f9cd8b3e8;
 const STEPS: u64 = 5000;
 
 fn lcg(s: &mut u64) -> f64 {
-    *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *s = s
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (*s >> 11) as f64 / (1u64 << 53) as f64
 }
 
@@ -27,7 +29,11 @@ fn scene() -> World<D3> {
     let mut s = 42u64;
     for k in 0..600 {
         let (ix, iy, iz) = (k % 6, (k / 6) % 6, k / 36);
-        let p = DVec3::new(0.02 * ix as f64 - 0.05, 0.02 * iy as f64 - 0.05, 0.02 + 0.02 * iz as f64);
+        let p = DVec3::new(
+            0.02 * ix as f64 - 0.05,
+            0.02 * iy as f64 - 0.05,
+            0.02 + 0.02 * iz as f64,
+        );
         let r = 0.006 + 0.003 * lcg(&mut s);
         let i = w.balls.add(p, r, 2600.0, 0) as usize;
         w.balls.vel[i] = DVec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, -1.5 - lcg(&mut s));
@@ -61,16 +67,27 @@ fn scene() -> World<D3> {
             f.push([a, c + 1, c]);
         }
     }
-    w.walls.push(Wall::mesh("floor", FacetMesh::new(v, f).unwrap(), 0));
+    w.walls
+        .push(Wall::mesh("floor", FacetMesh::new(v, f).unwrap(), 0));
     w
 }
 
 fn run(threads: usize) -> (u64, u64) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut w = scene();
         w.cycle(STEPS).unwrap();
-        (w.state_hash(), w.ball_contacts().hist.iter().filter(|h| h.is_active()).count() as u64)
+        (
+            w.state_hash(),
+            w.ball_contacts()
+                .hist
+                .iter()
+                .filter(|h| h.is_active())
+                .count() as u64,
+        )
     })
 }
 
@@ -78,7 +95,10 @@ fn run(threads: usize) -> (u64, u64) {
 fn one_and_two_threads_are_bit_identical_and_match_golden() {
     let (h1, c1) = run(1);
     let (h2, c2) = run(2);
-    assert!(c1 > 500, "the scene must have many contacts to mean anything: {c1}");
+    assert!(
+        c1 > 500,
+        "the scene must have many contacts to mean anything: {c1}"
+    );
     assert_eq!(c1, c2);
     assert_eq!(h1, h2, "state differs between 1 and 2 threads");
     if std::env::var("TALUS_BLESS").is_ok() {
@@ -87,7 +107,6 @@ fn one_and_two_threads_are_bit_identical_and_match_golden() {
     }
     assert_eq!(h1, GOLDEN, "state hash changed: results differ from the committed ones (TALUS_BLESS=1 to regenerate after review)");
 }
-
 
 #[test]
 fn checkpoint_resume_is_bit_identical() {
@@ -99,6 +118,9 @@ fn checkpoint_resume_is_bit_identical() {
     b.cycle(1500).unwrap();
     assert_eq!(a.state_hash(), b.state_hash());
     assert_eq!(a.time.to_bits(), b.time.to_bits());
-    assert!(World::<D2>::from_checkpoint(&bytes).err().unwrap().contains("3D"));
+    assert!(World::<D2>::from_checkpoint(&bytes)
+        .err()
+        .unwrap()
+        .contains("3D"));
     assert!(World::<D3>::from_checkpoint(b"garbage").is_err());
 }

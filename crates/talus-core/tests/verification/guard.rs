@@ -5,7 +5,10 @@ use talus_core::*;
 
 #[test]
 fn too_large_timestep_is_reported_with_ball_and_step() {
-    let mut w = World::<D3>::new(ContactTable::uniform(1, ContactModel::linear(1.0e6, 1.0e6, 0.5)));
+    let mut w = World::<D3>::new(ContactTable::uniform(
+        1,
+        ContactModel::linear(1.0e6, 1.0e6, 0.5),
+    ));
     // Critical Δt here is √(m/k) ≈ 4.6e-5 s for the wall contact; 1e-2 s is far beyond.
     w.timestep = Timestep::Fixed(1.0e-2);
     w.gravity = DVec3::new(0.0, 0.0, -9.81);
@@ -29,12 +32,25 @@ fn too_large_timestep_is_reported_with_ball_and_step() {
 
 #[test]
 fn nan_input_is_reported() {
-    let mut w = World::<D2>::new(ContactTable::uniform(1, ContactModel::linear(1.0e6, 1.0e6, 0.5)));
+    let mut w = World::<D2>::new(ContactTable::uniform(
+        1,
+        ContactModel::linear(1.0e6, 1.0e6, 0.5),
+    ));
     w.timestep = Timestep::Fixed(1e-5);
     w.balls.add(DVec2::new(0.0, 0.0), 0.01, 2500.0, 0);
     w.balls.vel[0] = DVec2::new(f64::NAN, 0.0);
     let err = w.step().unwrap_err();
-    assert!(matches!(err, StepError::NotFinite { ball_id: 0, what: "position", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            StepError::NotFinite {
+                ball_id: 0,
+                what: "position",
+                ..
+            }
+        ),
+        "{err}"
+    );
 }
 
 #[test]
@@ -50,7 +66,9 @@ fn critical_timestep_matches_mass_spring() {
     let dt = w.critical_timestep();
     assert!(((dt - (m / kn).sqrt()) / dt).abs() < 1e-12, "{dt}");
     // With a normal dashpot of ratio β the estimate shrinks by (√(1+β²) − β).
-    w.models.iter_mut().for_each(|m| m.dashpot = Dashpot::pfc(0.5, 0.0, 0));
+    w.models
+        .iter_mut()
+        .for_each(|m| m.dashpot = Dashpot::pfc(0.5, 0.0, 0));
     let dt2 = w.critical_timestep();
     let f = (1.25f64).sqrt() - 0.5;
     assert!(((dt2 - f * (m / kn).sqrt()) / dt2).abs() < 1e-12, "{dt2}");

@@ -38,8 +38,14 @@ fn linear_ball_wall_restitution_sweep() {
         let (v_out, t_meas, tc) = ball_wall(beta);
         let e = v_out / 1.0;
         let e_ref = linear_restitution(beta);
-        assert!(rel(e, e_ref) < 5e-3, "β = {beta}: e = {e}, expected {e_ref}");
-        assert!(rel(t_meas, tc) < 1e-2, "β = {beta}: t_c = {t_meas}, expected {tc}");
+        assert!(
+            rel(e, e_ref) < 5e-3,
+            "β = {beta}: e = {e}, expected {e_ref}"
+        );
+        assert!(
+            rel(t_meas, tc) < 1e-2,
+            "β = {beta}: t_c = {t_meas}, expected {tc}"
+        );
     }
 }
 
@@ -79,7 +85,10 @@ fn absolute_coefficient_equals_ratio_form() {
     let cn = 3.48609;
     let beta = cn / (2.0 * (m * kn).sqrt());
     let model = ContactModel::linear(kn, 0.0, 0.0).with_dashpot(Dashpot {
-        coefficients: DashpotCoefficients::Absolute { normal: cn, shear: 0.0 },
+        coefficients: DashpotCoefficients::Absolute {
+            normal: cn,
+            shear: 0.0,
+        },
         normal_no_tension: false,
         shear_slip_limited: false,
     });
@@ -104,7 +113,15 @@ fn disc_restitution_2d() {
     let tc = linear_contact_duration(kn, m, beta);
     let model = ContactModel::linear(kn, 0.0, 0.0).with_dashpot(Dashpot::pfc(beta, 0.0, 0));
     let mut w = world::<D2>(model, tc / 2000.0);
-    w.walls.push(Wall::polyline("floor", &[DVec2::new(-1.0, 0.0), DVec2::new(1.0, 0.0)], false, 0).unwrap());
+    w.walls.push(
+        Wall::polyline(
+            "floor",
+            &[DVec2::new(-1.0, 0.0), DVec2::new(1.0, 0.0)],
+            false,
+            0,
+        )
+        .unwrap(),
+    );
     w.balls.add(DVec2::new(0.0, r + 1e-6), r, 1000.0, 0);
     w.balls.vel[0] = DVec2::new(0.0, -2.0);
     w.skin = 0.01;
