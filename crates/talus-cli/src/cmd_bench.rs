@@ -39,11 +39,17 @@ pub fn run(case: &BenchCase) -> Result<()> {
 pub fn collapse_model() -> ContactModel {
     let kn = 1.0e5;
     ContactModel {
-        normal: NormalLaw::Linear(Stiffness::Direct { kn, ks: kn * 2.0 / 7.0 }),
+        normal: NormalLaw::Linear(Stiffness::Direct {
+            kn,
+            ks: kn * 2.0 / 7.0,
+        }),
         friction: 0.5,
         friction_basis: FrictionBasis::Total,
         dashpot: Dashpot {
-            coefficients: DashpotCoefficients::Absolute { normal: 3.48609, shear: 0.0 },
+            coefficients: DashpotCoefficients::Absolute {
+                normal: 3.48609,
+                shear: 0.0,
+            },
             normal_no_tension: true,
             shear_slip_limited: false,
         },
@@ -57,7 +63,9 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     if a.threads == 0 {
         bail!("--threads must be at least 1");
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()?;
     let records = crate::balls_file::read_balls_3d(&a.input)?;
     let mut w = World::<D3>::new(ContactTable::uniform(1, collapse_model()));
     w.timestep = Timestep::Fixed(1.0e-5);
@@ -65,6 +73,8 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     w.gravity = DVec3::new(0.0, 0.0, -9.81);
     w.max_overlap_ratio = 0.5;
     w.reorder_interval = 20;
+    // The peers do not measure unbalanced forces; neither does the timed loop.
+    w.track_ratios = false;
     for r in &records {
         let i = w.balls.len();
         w.balls.add(DVec3::from_array(r.pos), r.radius, 2500.0, 0);
@@ -76,10 +86,14 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
         if !(hw > 0.0) {
             bail!("--side-walls must be a positive half width in metres, got {hw}");
         }
-        w.walls.push(Wall::plane("x-", DVec3::new(-hw, 0.0, 0.0), DVec3::X, 0));
-        w.walls.push(Wall::plane("x+", DVec3::new(hw, 0.0, 0.0), -DVec3::X, 0));
-        w.walls.push(Wall::plane("y-", DVec3::new(0.0, -hw, 0.0), DVec3::Y, 0));
-        w.walls.push(Wall::plane("y+", DVec3::new(0.0, hw, 0.0), -DVec3::Y, 0));
+        w.walls
+            .push(Wall::plane("x-", DVec3::new(-hw, 0.0, 0.0), DVec3::X, 0));
+        w.walls
+            .push(Wall::plane("x+", DVec3::new(hw, 0.0, 0.0), -DVec3::X, 0));
+        w.walls
+            .push(Wall::plane("y-", DVec3::new(0.0, -hw, 0.0), DVec3::Y, 0));
+        w.walls
+            .push(Wall::plane("y+", DVec3::new(0.0, hw, 0.0), -DVec3::Y, 0));
     }
     let n = w.balls.len();
     let (secs, rebuilds) = pool.install(|| -> Result<(f64, u64)> {
@@ -98,7 +112,14 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     println!("threads {}", a.threads);
     println!("rebuilds {rebuilds}");
     println!("pairs {}", w.ball_contacts().len());
-    println!("contacts_active {}", w.ball_contacts().hist.iter().filter(|h| h.is_active()).count());
+    println!(
+        "contacts_active {}",
+        w.ball_contacts()
+            .hist
+            .iter()
+            .filter(|h| h.is_active())
+            .count()
+    );
     println!(
         "stage_seconds integrate {:.3} detect {:.3} pair_forces {:.3} gather {:.3}",
         t.integrate, t.detect, t.pair_forces, t.gather
@@ -107,7 +128,10 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     if let Some(m) = peak_rss_mib() {
         println!("peak_rss_mib {m:.0}");
     }
-    println!("ns_per_ball_step {:.2}", secs / (n as f64 * a.steps as f64) * 1e9);
+    println!(
+        "ns_per_ball_step {:.2}",
+        secs / (n as f64 * a.steps as f64) * 1e9
+    );
     println!("kinetic_energy_j {ke:.10e}");
     Ok(())
 }

@@ -86,7 +86,10 @@ impl<D: Dim> Balls<D> {
     /// Add a ball; mass and inertia follow from density and radius (2D: disc of unit thickness).
     /// Returns its id.
     pub fn add(&mut self, pos: D::Vector, radius: f64, density: f64, material: u16) -> u32 {
-        assert!(radius > 0.0 && radius.is_finite(), "ball radius must be positive");
+        assert!(
+            radius > 0.0 && radius.is_finite(),
+            "ball radius must be positive"
+        );
         let m = density * D::ball_volume(radius);
         let id = self.next_id;
         self.next_id += 1;

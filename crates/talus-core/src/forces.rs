@@ -43,6 +43,10 @@ pub(crate) struct ForceParams<'a, D: Dim> {
     pub gravity: D::Vector,
     pub dt: f64,
     pub energy: bool,
+    /// Accumulate Σ|F| per ball for the unbalanced-force ratios.
+    pub magnitudes: bool,
+    /// Overlap (fraction of the smaller radius) above which the watch records a ball.
+    pub overlap_limit: f64,
 }
 
 /// Ball–ball pass, in parallel over the first ball i of each pair (pairs are sorted by i):
@@ -151,18 +155,23 @@ pub(crate) fn pair_pass<D: Dim>(
                     *st = STATE_OUT | if h.is_fresh() { 0 } else { STATE_HIST };
                     fi -= r.f;
                     ti += D::cross_vv(ai, -r.f) - r.m;
-                    mag += r.f.norm();
+                    if p.magnitudes {
+                        mag += r.f.norm();
+                    }
                     if energy {
                         unsafe { *en.get(k) = [r.e_slip, r.e_dash, r.e_strain] };
                     }
+                    // Compare without dividing; the ratio is formed only for offenders.
                     let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
-                    let ratio = -gap / rr;
-                    if ratio > watch.ratio {
-                        watch = OverlapWatch {
-                            ratio,
-                            ball: small,
-                            with_wall: false,
-                        };
+                    if -gap > p.overlap_limit * rr {
+                        let ratio = -gap / rr;
+                        if ratio > watch.ratio {
+                            watch = OverlapWatch {
+                                ratio,
+                                ball: small,
+                                with_wall: false,
+                            };
+                        }
                     }
                 }
                 // SAFETY: index i is written only by this task.
@@ -428,7 +437,9 @@ pub(crate) fn gather<D: Dim>(
                     let o = &c.out[k as usize];
                     f += o.f;
                     m += o.tj;
-                    mag += o.f.norm();
+                    if p.magnitudes {
+                        mag += o.f.norm();
+                    }
                 }
                 let mut en = [0.0f64; 4];
                 if have_walls {
@@ -440,15 +451,19 @@ pub(crate) fn gather<D: Dim>(
                             ball_wall_contacts(b, bref, walls, ents, p, &mut watch, &mut en);
                         f += fw;
                         m += mw;
-                        for q in ents.iter() {
-                            mag += q.force.norm();
+                        if p.magnitudes {
+                            for q in ents.iter() {
+                                mag += q.force.norm();
+                            }
                         }
                     }
                 }
                 let mb = bref.mass[b];
                 let fg = p.gravity * mb + bref.applied_force[b];
                 f += fg;
-                mag += fg.norm();
+                if p.magnitudes {
+                    mag += fg.norm();
+                }
                 // SAFETY: index b is written only by this task.
                 unsafe {
                     *sf.get(b) = f;

@@ -11,8 +11,11 @@ pub mod walls;
 pub mod world;
 
 pub use balls::Balls;
-pub use contact::{ContactModel, ContactTable, Dashpot, DashpotCoefficients, FrictionBasis, LinMode, NormalLaw, Stiffness};
-pub use math::{Dim, Vector, D2, D3};
-pub use walls::{FacetMesh, Wall, WallMotion, Velocity};
-pub use world::{EnergyReport, Ratios, StepError, Timestep, World};
+pub use contact::{
+    ContactModel, ContactTable, Dashpot, DashpotCoefficients, FrictionBasis, LinMode, NormalLaw,
+    Stiffness,
+};
 pub use glam::{DQuat, DVec2, DVec3};
+pub use math::{Dim, Vector, D2, D3};
+pub use walls::{FacetMesh, Velocity, Wall, WallMotion};
+pub use world::{EnergyReport, Ratios, StepError, Timestep, World};

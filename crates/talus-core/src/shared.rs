@@ -12,7 +12,10 @@ unsafe impl<T: Send> Sync for SharedMut<T> {}
 
 impl<T> SharedMut<T> {
     pub(crate) fn new(v: &mut [T]) -> Self {
-        SharedMut { ptr: v.as_mut_ptr(), len: v.len() }
+        SharedMut {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
     }
     /// # Safety
     /// No two tasks may access the same index at the same time, and the slice must outlive

@@ -133,6 +133,9 @@ pub struct World<D: Dim> {
     pub max_overlap_ratio: f64,
     /// Track dissipated and stored energy (costs a little per contact).
     pub track_energy: bool,
+    /// Accumulate the force magnitudes that the unbalanced-force ratios need (a square
+    /// root per contact); `solve` switches it on for its own cycles.
+    pub track_ratios: bool,
     pub energy: EnergyLedger,
     #[serde(skip)]
     pub timers: StageTimers,
@@ -168,6 +171,7 @@ impl<D: Dim> World<D> {
             skin: 0.0,
             max_overlap_ratio: 0.5,
             track_energy: false,
+            track_ratios: true,
             energy: EnergyLedger::default(),
             timers: StageTimers::default(),
             rebuilds: 0,
@@ -275,6 +279,8 @@ impl<D: Dim> World<D> {
             gravity: self.gravity,
             dt: self.dt,
             energy: self.track_energy,
+            magnitudes: self.track_ratios,
+            overlap_limit: self.max_overlap_ratio,
         };
         let w1 = pair_pass(
             &mut self.balls,
@@ -534,6 +540,20 @@ impl<D: Dim> World<D> {
         max_ratio: Option<f64>,
         max_steps: u64,
         mut progress: impl FnMut(u64, Ratios),
+    ) -> Result<(u64, bool), StepError> {
+        let track = self.track_ratios;
+        self.track_ratios = true;
+        let r = self.solve_loop(mean_ratio, max_ratio, max_steps, &mut progress);
+        self.track_ratios = track;
+        r
+    }
+
+    fn solve_loop(
+        &mut self,
+        mean_ratio: f64,
+        max_ratio: Option<f64>,
+        max_steps: u64,
+        progress: &mut impl FnMut(u64, Ratios),
     ) -> Result<(u64, bool), StepError> {
         for k in 1..=max_steps {
             self.step()?;

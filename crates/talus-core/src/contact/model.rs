@@ -25,7 +25,10 @@ impl Stiffness {
                 a.max(b)
             }
         }
-        Stiffness::Direct { kn: s(kn1, kn2), ks: s(ks1, ks2) }
+        Stiffness::Direct {
+            kn: s(kn1, kn2),
+            ks: s(ks1, ks2),
+        }
     }
 }
 
@@ -47,11 +50,17 @@ impl NormalLaw {
         let g = |e: f64, nu: f64| e / (2.0 * (1.0 + nu));
         let inv_e = (1.0 - nu1 * nu1) / e1 + (1.0 - nu2 * nu2) / e2;
         let inv_g = (2.0 - nu1) / g(e1, nu1) + (2.0 - nu2) / g(e2, nu2);
-        NormalLaw::Hertz { e_star: 1.0 / inv_e, g_star: 1.0 / inv_g }
+        NormalLaw::Hertz {
+            e_star: 1.0 / inv_e,
+            g_star: 1.0 / inv_g,
+        }
     }
     /// Hertz from PFC's contact properties `hz_shear` G and `hz_poiss` ν (identical materials).
     pub fn hertz_pfc(shear: f64, poisson: f64) -> Self {
-        NormalLaw::Hertz { e_star: shear / (1.0 - poisson), g_star: shear / (2.0 * (2.0 - poisson)) }
+        NormalLaw::Hertz {
+            e_star: shear / (1.0 - poisson),
+            g_star: shear / (2.0 * (2.0 - poisson)),
+        }
     }
 }
 
@@ -60,9 +69,15 @@ impl NormalLaw {
 pub enum DashpotCoefficients {
     None,
     /// Critical damping ratios β_n, β_s: c = 2β√(m_c k), k the (tangent) stiffness.
-    Ratio { normal: f64, shear: f64 },
+    Ratio {
+        normal: f64,
+        shear: f64,
+    },
     /// Absolute coefficients c_n, c_s [N·s/m].
-    Absolute { normal: f64, shear: f64 },
+    Absolute {
+        normal: f64,
+        shear: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -84,7 +99,10 @@ impl Dashpot {
     /// PFC's `dp_mode` 0..3 with ratios.
     pub fn pfc(nratio: f64, sratio: f64, mode: u8) -> Self {
         Dashpot {
-            coefficients: DashpotCoefficients::Ratio { normal: nratio, shear: sratio },
+            coefficients: DashpotCoefficients::Ratio {
+                normal: nratio,
+                shear: sratio,
+            },
             normal_no_tension: mode == 1 || mode == 3,
             shear_slip_limited: mode == 2 || mode == 3,
         }
@@ -146,7 +164,10 @@ impl ContactModel {
         }
     }
     pub fn hertz(law: NormalLaw, friction: f64) -> Self {
-        ContactModel { normal: law, ..Self::linear(0.0, 0.0, friction) }
+        ContactModel {
+            normal: law,
+            ..Self::linear(0.0, 0.0, friction)
+        }
     }
     pub fn with_dashpot(mut self, d: Dashpot) -> Self {
         self.dashpot = d;
@@ -214,7 +235,10 @@ pub struct ContactTable {
 impl ContactTable {
     /// One model for every pair among `n` materials.
     pub fn uniform(n: usize, m: ContactModel) -> Self {
-        ContactTable { n, models: vec![m; n * n] }
+        ContactTable {
+            n,
+            models: vec![m; n * n],
+        }
     }
     pub fn materials(&self) -> usize {
         self.n

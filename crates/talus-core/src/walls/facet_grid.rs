@@ -69,7 +69,13 @@ impl FacetGrid {
         }
         pairs.sort_unstable();
         let (keys, ids) = pairs.into_iter().unzip();
-        FacetGrid { cell, origin, dims, keys, ids }
+        FacetGrid {
+            cell,
+            origin,
+            dims,
+            keys,
+            ids,
+        }
     }
 
     /// Append the ids of facets in cells overlapping the box p ± range (may repeat ids).

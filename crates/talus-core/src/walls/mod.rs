@@ -27,7 +27,9 @@ impl<D: Dim> FacetMesh<D> {
         for (k, f) in facets.iter().enumerate() {
             for &i in f.as_ref() {
                 if i >= nv {
-                    return Err(format!("facet {k} refers to vertex {i}, but there are only {nv} vertices"));
+                    return Err(format!(
+                        "facet {k} refers to vertex {i}, but there are only {nv} vertices"
+                    ));
                 }
             }
         }
@@ -36,7 +38,11 @@ impl<D: Dim> FacetMesh<D> {
                 return Err(format!("vertex {k} is not finite: {v:?}"));
             }
         }
-        let mut m = FacetMesh { vertices, facets, grid: None };
+        let mut m = FacetMesh {
+            vertices,
+            facets,
+            grid: None,
+        };
         m.weld();
         Ok(m)
     }
@@ -67,13 +73,20 @@ impl<D: Dim> FacetMesh<D> {
         let f = self.facets[k].as_ref();
         let v0 = self.vertices[f[0] as usize];
         let v1 = self.vertices[f[1] as usize];
-        let v2 = if f.len() > 2 { self.vertices[f[2] as usize] } else { v1 };
+        let v2 = if f.len() > 2 {
+            self.vertices[f[2] as usize]
+        } else {
+            v1
+        };
         [v0, v1, v2]
     }
 
     /// Largest distance of a vertex from `c` [m].
     pub fn extent_from(&self, c: D::Vector) -> f64 {
-        self.vertices.iter().map(|v| (*v - c).norm()).fold(0.0, f64::max)
+        self.vertices
+            .iter()
+            .map(|v| (*v - c).norm())
+            .fold(0.0, f64::max)
     }
 }
 
@@ -157,7 +170,12 @@ impl<D: Dim> Wall<D> {
     }
 
     /// 2D polyline (or any chain of points) as a segment mesh.
-    pub fn polyline(name: &str, points: &[D::Vector], closed: bool, material: u16) -> Result<Self, String> {
+    pub fn polyline(
+        name: &str,
+        points: &[D::Vector],
+        closed: bool,
+        material: u16,
+    ) -> Result<Self, String> {
         if D::N != 2 {
             return Err("polyline walls are 2D; use a triangle mesh in 3D".into());
         }
@@ -171,7 +189,11 @@ impl<D: Dim> Wall<D> {
         if closed && points.len() > 2 {
             facets.push(D::facet_from(&[points.len() as u32 - 1, 0]));
         }
-        Ok(Self::mesh(name, FacetMesh::new(points.to_vec(), facets)?, material))
+        Ok(Self::mesh(
+            name,
+            FacetMesh::new(points.to_vec(), facets)?,
+            material,
+        ))
     }
 
     pub fn set_motion(&mut self, motion: WallMotion<D>) {
@@ -240,14 +262,22 @@ impl<D: Dim> Wall<D> {
                 let nw = D::rot_apply(self.rotation, *normal);
                 let pw = self.to_world(*point);
                 let d = (p - pw).dot(nw);
-                FacetHit { point: p - nw * d, distance: d, feature: Feature::Face }
+                FacetHit {
+                    point: p - nw * d,
+                    distance: d,
+                    feature: Feature::Face,
+                }
             }
             WallShape::Mesh(m) => {
                 let pl = self.to_local(p);
                 let v = m.facet_vertices(k);
                 let (c, feat) = D::closest_on_facet(pl, &v[..D::FACET_VERTS]);
                 let cw = self.to_world(c);
-                FacetHit { point: cw, distance: (p - cw).norm(), feature: feat }
+                FacetHit {
+                    point: cw,
+                    distance: (p - cw).norm(),
+                    feature: feat,
+                }
             }
         }
     }

@@ -8,7 +8,10 @@ use crate::math::{Dim, Vector};
 pub enum Velocity<D: Dim> {
     Constant(D::Vector),
     /// Samples (time [s], velocity [m/s]); linear in between, held constant outside.
-    History { times: Vec<f64>, values: Vec<D::Vector> },
+    History {
+        times: Vec<f64>,
+        values: Vec<D::Vector>,
+    },
 }
 
 impl<D: Dim> Velocity<D> {
@@ -70,13 +73,18 @@ pub struct WallMotion<D: Dim> {
 
 impl<D: Dim> Default for WallMotion<D> {
     fn default() -> Self {
-        WallMotion { velocity: Velocity::Constant(D::Vector::ZERO), spin: D::Ang::ZERO, center: D::Vector::ZERO }
+        WallMotion {
+            velocity: Velocity::Constant(D::Vector::ZERO),
+            spin: D::Ang::ZERO,
+            center: D::Vector::ZERO,
+        }
     }
 }
 
 impl<D: Dim> WallMotion<D> {
     pub fn is_static(&self) -> bool {
-        matches!(self.velocity, Velocity::Constant(v) if v == D::Vector::ZERO) && self.spin == D::Ang::ZERO
+        matches!(self.velocity, Velocity::Constant(v) if v == D::Vector::ZERO)
+            && self.spin == D::Ang::ZERO
     }
 }
 

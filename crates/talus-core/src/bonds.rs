@@ -1,0 +1,579 @@
+//! Bonded assemblies: the bond store, installing parallel and contact bonds and smooth joints
+//! on ball pairs (MODELS.md §9), the crack log, breakage counts and fragments.
+//!
+//! A bond record lives in [`BondStore::bonds`]; a bonded contact holds its index. Records are
+//! never removed, so an index stays valid for the run and a broken bond keeps its state
+//! (for output); the contact drops the index when a parallel or contact bond breaks, so the
+//! pair then behaves as a plain linear contact and may leave the neighbour list.
+
+use crate::contact::bond::{Bond, BondKind, BreakInfo, BreakMode, ContactBondParams, ParallelBondParams, BONDED};
+use crate::contact::joint::{JointSet, SmoothJointParams};
+use crate::contact::law::{linear_stiffness, BONDED as BONDED_FLAG, NO_BOND};
+use crate::contact::bond::{update, BondKinematics};
+use crate::contact::law::{evaluate, ContactExtra, ContactHistory, ContactOutput, PairState, ACTIVE};
+use crate::contact::{ContactModel, NormalLaw};
+use crate::detect::{find_pairs, BallContacts, STATE_HIST};
+use crate::math::{Dim, Vector};
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// One bond failure.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Crack {
+    /// Simulated time [s].
+    pub time: f64,
+    /// Contact point at failure [m] (2D: z = 0).
+    pub pos: [f64; 3],
+    pub mode: BreakMode,
+    pub kind: BondKind,
+    /// Bond radius R̄ [m] (the crack size).
+    pub radius: f64,
+    /// Materials of the two balls.
+    pub mat1: u16,
+    pub mat2: u16,
+    /// Permanent ids of the two balls.
+    pub id1: u32,
+    pub id2: u32,
+    /// Index of the bond record.
+    pub bond: u32,
+    pub info: BreakInfo,
+}
+
+/// A failure found by the force pass (collected per block, in ball order).
+#[derive(Clone, Copy, Debug)]
+pub struct BreakEvent<D: Dim> {
+    pub bond: u32,
+    pub point: D::Vector,
+    pub info: BreakInfo,
+}
+
+/// Bond counts at one moment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BondCounts {
+    /// Bonds ever installed (joints installed bonded included).
+    pub initial: usize,
+    pub intact: usize,
+    pub broken_tension: usize,
+    pub broken_shear: usize,
+}
+
+impl BondCounts {
+    /// Bond-breakage ratio broken / initial.
+    pub fn breakage_ratio(&self) -> f64 {
+        if self.initial == 0 {
+            0.0
+        } else {
+            (self.broken_tension + self.broken_shear) as f64 / self.initial as f64
+        }
+    }
+}
+
+/// All bonds of a world and the crack log.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct BondStore<D: Dim> {
+    pub bonds: Vec<Bond<D>>,
+    pub cracks: Vec<Crack>,
+    /// Bonds that were bonded when installed (the denominator of the breakage ratio).
+    pub initial: usize,
+}
+
+impl<D: Dim> BondStore<D> {
+    pub fn len(&self) -> usize {
+        self.bonds.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.bonds.is_empty()
+    }
+    pub fn counts(&self) -> BondCounts {
+        let mut c = BondCounts { initial: self.initial, ..Default::default() };
+        c.intact = self.bonds.iter().filter(|b| b.state == BONDED).count();
+        for k in &self.cracks {
+            match k.mode {
+                BreakMode::Tension => c.broken_tension += 1,
+                BreakMode::Shear => c.broken_shear += 1,
+            }
+        }
+        c
+    }
+
+    /// Append the failures of one cycle to the crack log, in the order given.
+    pub fn record(&mut self, events: &[BreakEvent<D>], time: f64) {
+        for e in events {
+            let b = &self.bonds[e.bond as usize];
+            self.cracks.push(Crack {
+                time,
+                pos: e.point.to3(),
+                mode: e.info.mode,
+                kind: b.kind,
+                radius: b.geom.radius,
+                mat1: b.mat1,
+                mat2: b.mat2,
+                id1: b.id1,
+                id2: b.id2,
+                bond: e.bond,
+                info: e.info,
+            });
+        }
+    }
+}
+
+/// Which bond a rule installs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum BondModel {
+    Parallel(ParallelBondParams),
+    Contact(ContactBondParams),
+}
+
+/// Scatter of the strengths: normal distribution, standard deviations in the strength's unit
+/// (Pa for parallel bonds, N for contact bonds); negative draws are redrawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StrengthScatter {
+    /// Of the tensile strength (σ̄_c or T_F).
+    pub ten_sd: f64,
+    /// Of the cohesion (c̄ or S_F).
+    pub coh_sd: f64,
+}
+
+/// Bond one material pair (or any) among chosen groups.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BondRule {
+    /// Material pair (order free); `None` matches any pair.
+    pub materials: Option<(u16, u16)>,
+    /// Both balls must belong to one of these groups; `None` for any.
+    pub groups: Option<Vec<u16>>,
+    pub model: BondModel,
+    pub scatter: StrengthScatter,
+}
+
+impl BondRule {
+    fn matches(&self, m1: u16, m2: u16, g1: u16, g2: u16) -> bool {
+        let mat_ok = match self.materials {
+            None => true,
+            Some((a, b)) => (a == m1 && b == m2) || (a == m2 && b == m1),
+        };
+        let grp_ok = match &self.groups {
+            None => true,
+            Some(gs) => gs.contains(&g1) && gs.contains(&g2),
+        };
+        mat_ok && grp_ok
+    }
+}
+
+/// What `install_bonds` bonds: every pair with contact gap ≤ `gap` (PFC `bond gap g`: the
+/// interval (−∞, g]) matching the first applicable rule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BondSpec {
+    pub rules: Vec<BondRule>,
+    /// Largest contact gap bonded [m]; 0 bonds touching pairs only.
+    pub gap: f64,
+    /// Seed of the strength draws (the same seed gives the same strengths).
+    pub seed: u64,
+}
+
+/// PCG-XSH-RR 32-bit generator (O'Neill 2014), seeded; small, portable and reproducible.
+#[derive(Clone, Debug)]
+pub struct Pcg32 {
+    state: u64,
+    inc: u64,
+}
+
+impl Pcg32 {
+    pub fn new(seed: u64, stream: u64) -> Self {
+        let mut g = Pcg32 { state: 0, inc: (stream << 1) | 1 };
+        g.next_u32();
+        g.state = g.state.wrapping_add(seed);
+        g.next_u32();
+        g
+    }
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(6364136223846793005).wrapping_add(self.inc);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+    /// Uniform in [0, 1) with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        let hi = (self.next_u32() as u64) << 21;
+        let lo = (self.next_u32() >> 11) as u64;
+        (hi | lo) as f64 / (1u64 << 53) as f64
+    }
+    /// Standard normal (Box–Muller, one value per call).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform(); // (0, 1]
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+    /// Normal with mean and standard deviation, redrawn while negative (at most 64 times,
+    /// then the mean).
+    pub fn normal_nonneg(&mut self, mean: f64, sd: f64) -> f64 {
+        if sd <= 0.0 {
+            return mean;
+        }
+        for _ in 0..64 {
+            let v = mean + sd * self.normal();
+            if v >= 0.0 {
+                return v;
+            }
+        }
+        mean
+    }
+}
+
+/// Connected components of balls linked by intact bonds.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fragments {
+    /// Per ball (current index): fragment number, numbered in order of each fragment's first
+    /// ball.
+    pub label: Vec<u32>,
+    /// Per fragment: number of balls.
+    pub balls: Vec<usize>,
+    /// Per fragment: total ball volume [m³] (2D: area × 1 m).
+    pub volume: Vec<f64>,
+}
+
+impl Fragments {
+    pub fn len(&self) -> usize {
+        self.balls.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.balls.is_empty()
+    }
+    /// Equivalent diameter of each fragment: of the disc (2D) or sphere (3D) of its volume [m].
+    pub fn equivalent_diameter<D: Dim>(&self) -> Vec<f64> {
+        self.volume
+            .iter()
+            .map(|&v| if D::N == 2 { (4.0 * v / std::f64::consts::PI).sqrt() } else { (6.0 * v / std::f64::consts::PI).cbrt() })
+            .collect()
+    }
+    /// Fragments with at least `min_balls` balls, largest first (ties: first ball first):
+    /// (fragment number, balls, volume).
+    pub fn sorted(&self, min_balls: usize) -> Vec<(usize, usize, f64)> {
+        let mut v: Vec<(usize, usize, f64)> =
+            (0..self.len()).filter(|&f| self.balls[f] >= min_balls).map(|f| (f, self.balls[f], self.volume[f])).collect();
+        v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        v
+    }
+}
+
+/// Point contact k at bond record `idx` (hot flag, cold index, state byte).
+fn attach_bond<D: Dim>(c: &mut BallContacts<D>, k: usize, idx: u32) {
+    c.extra[k].bond = idx;
+    c.hist[k].flags |= BONDED_FLAG;
+    c.state[k] |= STATE_HIST;
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let p = parent[x as usize];
+        parent[x as usize] = parent[p as usize];
+        x = p;
+    }
+    x
+}
+
+impl<D: Dim> World<D> {
+    pub fn bonds(&self) -> &BondStore<D> {
+        &self.bonds
+    }
+
+    /// Bond counts now (intact, broken per mode, initial).
+    pub fn bond_counts(&self) -> BondCounts {
+        self.bonds.counts()
+    }
+
+    /// Map from permanent ball id to current index.
+    pub fn id_index(&self) -> Vec<u32> {
+        let n = self.balls.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
+        let mut map = vec![u32::MAX; n];
+        for (k, &id) in self.balls.id.iter().enumerate() {
+            map[id as usize] = k as u32;
+        }
+        map
+    }
+
+    /// Make sure the contact list holds every pair with gap ≤ `gap` (PFC's proximity: contacts
+    /// must exist before they can be bonded). Returns nothing; pairs keep their history.
+    fn ensure_pairs_within(&mut self, gap: f64) -> Result<(), String> {
+        self.prime_now().map_err(|e| e.to_string())?;
+        if gap > 0.0 {
+            let skin = self.skin.max(gap * 1.000001);
+            let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
+            self.contacts.rebuild(pairs, self.balls.len());
+        }
+        Ok(())
+    }
+
+    /// Install parallel or contact bonds on every pair within `spec.gap` that matches a rule
+    /// and carries no intact bond. Bond forces start at zero (MODELS.md §4.3). Strengths are
+    /// drawn in pair order (sorted by ball index), so a given seed and specimen give the same
+    /// bonds. Returns the number of bonds installed.
+    pub fn install_bonds(&mut self, spec: &BondSpec) -> Result<usize, String> {
+        for r in &spec.rules {
+            if let BondModel::Parallel(p) = &r.model {
+                p.validate()?;
+            }
+        }
+        self.ensure_pairs_within(spec.gap)?;
+        let mut rng = Pcg32::new(spec.seed, 0x7a105);
+        let b = &self.balls;
+        let mut added = 0;
+        for k in 0..self.contacts.len() {
+            let (i, j) = (self.contacts.i[k] as usize, self.contacts.j[k] as usize);
+            if self.contacts.extra[k].bond != NO_BOND {
+                continue;
+            }
+            let gap = (b.pos[j] - b.pos[i]).norm() - b.radius[i] - b.radius[j];
+            if gap > spec.gap {
+                continue;
+            }
+            let (m1, m2) = (b.material[i], b.material[j]);
+            let Some(rule) = spec.rules.iter().find(|r| r.matches(m1, m2, b.group[i], b.group[j])) else {
+                continue;
+            };
+            let (r1, r2) = (b.radius[i], b.radius[j]);
+            let sc = rule.scatter;
+            let mut bond = match rule.model {
+                BondModel::Parallel(p) => {
+                    let mut p = p;
+                    p.ten = rng.normal_nonneg(p.ten, sc.ten_sd);
+                    p.coh = rng.normal_nonneg(p.coh, sc.coh_sd);
+                    Bond::parallel(&p, r1, r2)
+                }
+                BondModel::Contact(p) => {
+                    let model = self.models.get(m1, m2);
+                    let NormalLaw::Linear(ref s) = model.normal else {
+                        return Err(format!("contact bonds need a linear contact model (materials {m1}, {m2})"));
+                    };
+                    let (kn, ks) = linear_stiffness::<D>(s, r1, r2);
+                    let mut p = p;
+                    p.tensile_force = rng.normal_nonneg(p.tensile_force, sc.ten_sd);
+                    p.shear_force = rng.normal_nonneg(p.shear_force, sc.coh_sd);
+                    Bond::contact(&p, kn, ks, model.friction, r1, r2)
+                }
+            };
+            bond.id1 = b.id[i];
+            bond.id2 = b.id[j];
+            bond.mat1 = m1;
+            bond.mat2 = m2;
+            attach_bond(&mut self.contacts, k, self.bonds.bonds.len() as u32);
+            self.bonds.bonds.push(bond);
+            self.bonds.initial += 1;
+            added += 1;
+        }
+        Ok(added)
+    }
+
+    /// Give every pair within `gap` whose centres lie on opposite sides of a plane of `set`
+    /// the smooth-joint model (replacing a parallel or contact bond there, which is then
+    /// removed without counting as a crack). `materials`: only pairs of this material pair.
+    /// Returns the number of joint contacts.
+    pub fn install_joints(&mut self, set: &JointSet<D>, p: &SmoothJointParams, gap: f64, materials: Option<(u16, u16)>) -> Result<usize, String> {
+        p.validate()?;
+        self.ensure_pairs_within(gap)?;
+        let b = &self.balls;
+        let mut added = 0;
+        for k in 0..self.contacts.len() {
+            let (i, j) = (self.contacts.i[k] as usize, self.contacts.j[k] as usize);
+            let (m1, m2) = (b.material[i], b.material[j]);
+            if let Some((a, c)) = materials {
+                if !((a == m1 && c == m2) || (a == m2 && c == m1)) {
+                    continue;
+                }
+            }
+            let gp = (b.pos[j] - b.pos[i]).norm() - b.radius[i] - b.radius[j];
+            if gp > gap {
+                continue;
+            }
+            let Some(jn) = set.cut(b.pos[i], b.pos[j]) else { continue };
+            let old = self.contacts.extra[k].bond;
+            if old != NO_BOND {
+                let ob = &mut self.bonds.bonds[old as usize];
+                if ob.kind == BondKind::Joint {
+                    continue;
+                }
+                if ob.is_bonded() {
+                    self.bonds.initial -= 1;
+                }
+                ob.state = crate::contact::bond::NEVER;
+            }
+            let mut bond = Bond::joint(p, jn, b.radius[i], b.radius[j]);
+            bond.id1 = b.id[i];
+            bond.id2 = b.id[j];
+            bond.mat1 = m1;
+            bond.mat2 = m2;
+            if bond.is_bonded() {
+                self.bonds.initial += 1;
+            }
+            attach_bond(&mut self.contacts, k, self.bonds.bonds.len() as u32);
+            self.bonds.bonds.push(bond);
+            added += 1;
+        }
+        Ok(added)
+    }
+
+    /// Fragments: connected components of balls linked by intact bonds (parallel, contact,
+    /// bonded joints). Deterministic: union–find in pair order, fragments numbered by their
+    /// first ball.
+    pub fn fragments(&self) -> Fragments {
+        let n = self.balls.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        let map = self.id_index();
+        for bd in &self.bonds.bonds {
+            if !bd.is_bonded() {
+                continue;
+            }
+            let (a, c) = (map.get(bd.id1 as usize), map.get(bd.id2 as usize));
+            let (Some(&a), Some(&c)) = (a, c) else { continue };
+            if a == u32::MAX || c == u32::MAX {
+                continue;
+            }
+            let (ra, rc) = (find(&mut parent, a), find(&mut parent, c));
+            if ra != rc {
+                // The smaller index becomes the root: labels do not depend on bond order.
+                let (lo, hi) = if ra < rc { (ra, rc) } else { (rc, ra) };
+                parent[hi as usize] = lo;
+            }
+        }
+        let mut label = vec![u32::MAX; n];
+        let mut root_label = vec![u32::MAX; n];
+        let mut fr = Fragments::default();
+        for i in 0..n {
+            let r = find(&mut parent, i as u32) as usize;
+            if root_label[r] == u32::MAX {
+                root_label[r] = fr.balls.len() as u32;
+                fr.balls.push(0);
+                fr.volume.push(0.0);
+            }
+            let f = root_label[r];
+            label[i] = f;
+            fr.balls[f as usize] += 1;
+            fr.volume[f as usize] += D::ball_volume(self.balls.radius[i]);
+        }
+        fr.label = label;
+        fr
+    }
+
+    /// Bonds as segments between the current ball centres, for output: (centre 1, centre 2,
+    /// bond record index). Intact only, or all records (broken ones included).
+    pub fn bond_segments(&self, intact_only: bool) -> Vec<(D::Vector, D::Vector, u32)> {
+        let map = self.id_index();
+        let mut out = Vec::new();
+        for (k, bd) in self.bonds.bonds.iter().enumerate() {
+            if intact_only && !bd.is_bonded() {
+                continue;
+            }
+            if bd.state == crate::contact::bond::NEVER && bd.kind != BondKind::Joint {
+                continue;
+            }
+            let (Some(&a), Some(&c)) = (map.get(bd.id1 as usize), map.get(bd.id2 as usize)) else { continue };
+            if a == u32::MAX || c == u32::MAX {
+                continue;
+            }
+            out.push((self.balls.pos[a as usize], self.balls.pos[c as usize], k as u32));
+        }
+        out
+    }
+}
+
+/// The bonded-pair branch of the force pass (called from `forces::pair_pass` for pairs with
+/// the BONDED flag, touching or not): the bond for one cycle and, beside a parallel bond, the
+/// linear contact while touching. A failure is pushed to `events`; a broken parallel or
+/// contact bond then leaves the pair (a smooth joint stays with it).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn bonded_pair<D: Dim>(
+    m: &ContactModel,
+    ps: &PairState<D>,
+    h: &mut ContactHistory<D>,
+    x: &mut ContactExtra<D>,
+    bond: &mut Bond<D>,
+    dt: f64,
+    energy: bool,
+    point: D::Vector,
+    events: &mut Vec<BreakEvent<D>>,
+) -> ContactOutput<D> {
+    let kin = BondKinematics::from_velocities(ps.n, ps.gap, ps.vc, ps.dw, ps.spin_n, dt);
+    let bf = update(bond, &kin);
+    let idx = x.bond;
+    let r = if bf.replaces_linear {
+        // The bond stands in for the linear springs, which stay unloaded.
+        h.fs = D::Vector::ZERO;
+        h.flags &= BONDED_FLAG;
+        x.fn_el = 0.0;
+        x.mr = D::Ang::ZERO;
+        x.fd = D::Vector::ZERO;
+        ContactOutput { f: bf.f, m: bf.m, ..Default::default() }
+    } else {
+        let mut r = evaluate(m, ps, h, x, dt, energy);
+        r.f += bf.f;
+        r.m += bf.m;
+        r
+    };
+    if let Some((fnv, fs)) = bf.handover {
+        if ps.gap <= 0.0 {
+            h.fs = fs;
+            x.fn_el = fnv;
+            h.flags |= ACTIVE;
+        }
+    }
+    if let Some(info) = bf.broke {
+        events.push(BreakEvent { bond: idx, point, info });
+        if bond.kind != BondKind::Joint {
+            h.flags &= !BONDED_FLAG;
+            x.bond = NO_BOND;
+        }
+    }
+    r
+}
+
+impl<D: Dim> World<D> {
+    /// Bonded pairs' stiffnesses for the critical timestep (MODELS.md §3.3): per intact bond
+    /// (ball i, ball j, normal, K̄_n, K̄_s, angular stiffness max(k̄_sJ̄, k̄_nĪ)).
+    pub(crate) fn bond_stiffnesses(&self) -> Vec<(usize, usize, D::Vector, f64, f64, f64)> {
+        let c = &self.contacts;
+        let b = &self.balls;
+        let mut out = Vec::new();
+        for k in 0..c.i.len() {
+            let bi = c.extra[k].bond;
+            if bi == NO_BOND {
+                continue;
+            }
+            let bd = &self.bonds.bonds[bi as usize];
+            let (kn, ks, kt, kb) = bd.stiffness();
+            if kn == 0.0 && ks == 0.0 {
+                continue;
+            }
+            let (i, j) = (c.i[k] as usize, c.j[k] as usize);
+            let d = b.pos[j] - b.pos[i];
+            let dist = d.norm();
+            let n = if dist > 0.0 { d / dist } else { D::Vector::from3([1.0, 0.0, 0.0]) };
+            out.push((i, j, n, kn, ks, kt.max(kb)));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pcg_is_reproducible_and_normal_has_right_moments() {
+        let mut a = Pcg32::new(42, 7);
+        let mut b = Pcg32::new(42, 7);
+        for _ in 0..10 {
+            assert_eq!(a.next_u32(), b.next_u32());
+        }
+        let mut g = Pcg32::new(1, 1);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| g.normal()).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        // Standard error of the mean 1/√n ≈ 2.2e-3; of the variance √(2/n) ≈ 3.2e-3: 5σ bounds.
+        assert!(mean.abs() < 0.011, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.016, "var {var}");
+        assert!((0..1000).all(|_| g.normal_nonneg(1.0, 2.0) >= 0.0));
+    }
+}
