@@ -426,3 +426,53 @@ fn rotating_wall_moves_facets_consistently() {
     assert!((w.balls.vel[0] - want).length() < 1e-4 * want.length());
     assert!((local1 - local0).length() < 1e-5);
 }
+
+/// Terrain meshes of 10^6 facets are normal: a 1000 × 500-quad surface (10^6 triangles) with
+/// gentle relief carries a handful of balls, placed on facet interiors and on shared edges.
+/// Each comes to rest with the wall forces summing to its weight (to 1e-3: after 0.6 s the
+/// shear springs still ring at the 5e-4 level on the sloping facets; a double-counted or
+/// missing contact would be off by 100 %); a ball on a concave crease touches the two faces, one on a
+/// face or convex edge touches once.
+#[test]
+fn million_facet_terrain() {
+    let (nx, ny, h) = (1000usize, 500usize, 1.0);
+    let z = |x: f64, y: f64| 0.02 * (x * 0.05).sin() * (y * 0.07).cos();
+    let mut v = Vec::with_capacity((nx + 1) * (ny + 1));
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (x, y) = (i as f64 * h, j as f64 * h);
+            v.push(DVec3::new(x, y, z(x, y)));
+        }
+    }
+    let mut f = Vec::with_capacity(2 * nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            let a = (j * (nx + 1) + i) as u32;
+            let b = a + 1;
+            let c = a + (nx + 1) as u32;
+            f.push([a, b, c + 1]);
+            f.push([a, c + 1, c]);
+        }
+    }
+    assert_eq!(f.len(), 1_000_000);
+    let model = ContactModel::linear(1e7, 1e7, 0.9).with_dashpot(Dashpot::pfc(0.7, 0.7, 0));
+    let mut w = World::<D3>::new(ContactTable::uniform(1, model));
+    w.timestep = Timestep::Fixed(2e-4);
+    w.gravity = DVec3::new(0.0, 0.0, -9.81);
+    w.walls.push(Wall::mesh("terrain", FacetMesh::new(v, f).unwrap(), 0));
+    let r = 0.4;
+    for (x, y) in [(10.3, 20.7), (500.5, 250.5), (999.1, 10.2), (321.0, 479.6)] {
+        w.balls.add(DVec3::new(x, y, z(x, y) + r - 1e-4), r, 2500.0, 0);
+    }
+    w.set_local_damping(0.7);
+    w.cycle(3000).unwrap();
+    for b in 0..w.balls.len() {
+        let s = w.wall_contacts().start[b] as usize;
+        let e = w.wall_contacts().start[b + 1] as usize;
+        let active: Vec<_> = w.wall_contacts().entries[s..e].iter().filter(|c| c.hist.is_active()).collect();
+        assert!((1..=2).contains(&active.len()), "ball {b}: {} contacts", active.len());
+        let mg = w.balls.mass[b] * 9.81;
+        let total: DVec3 = active.iter().map(|c| c.force).sum();
+        assert!((total - DVec3::new(0.0, 0.0, -mg)).length() < 1e-3 * mg, "ball {b}: {total:?} vs {mg}");
+    }
+}
