@@ -429,9 +429,8 @@ fn rotating_wall_moves_facets_consistently() {
 
 /// Terrain meshes of 10^6 facets are normal: a 1000 × 500-quad surface (10^6 triangles) with
 /// gentle relief carries a handful of balls, placed on facet interiors and on shared edges.
-/// Each comes to rest with the wall forces summing to its weight (to 1e-3: after 0.6 s the
-/// shear springs still ring at the 5e-4 level on the sloping facets; a double-counted or
-/// missing contact would be off by 100 %); a ball on a concave crease touches the two faces, one on a
+/// Each comes to rest with the wall forces summing to its weight (to 1e-4: the static state
+/// settles under strong damping, while a double-counted or missing contact is off by 100 %); a ball on a concave crease touches the two faces, one on a
 /// face or convex edge touches once.
 #[test]
 fn million_facet_terrain() {
@@ -465,6 +464,12 @@ fn million_facet_terrain() {
         w.balls.add(DVec3::new(x, y, z(x, y) + r - 1e-4), r, 2500.0, 0);
     }
     w.set_local_damping(0.7);
+    // Spheres would roll down the gentle slopes; fix their rotation so they come to rest.
+    for b in 0..w.balls.len() {
+        for k in 0..3 {
+            w.balls.fix_rotation(b, k, true);
+        }
+    }
     w.cycle(3000).unwrap();
     for b in 0..w.balls.len() {
         let s = w.wall_contacts().start[b] as usize;
@@ -473,6 +478,6 @@ fn million_facet_terrain() {
         assert!((1..=2).contains(&active.len()), "ball {b}: {} contacts", active.len());
         let mg = w.balls.mass[b] * 9.81;
         let total: DVec3 = active.iter().map(|c| c.force).sum();
-        assert!((total - DVec3::new(0.0, 0.0, -mg)).length() < 1e-3 * mg, "ball {b}: {total:?} vs {mg}");
+        assert!((total - DVec3::new(0.0, 0.0, -mg)).length() < 1e-4 * mg, "ball {b}: {total:?} vs {mg}");
     }
 }
