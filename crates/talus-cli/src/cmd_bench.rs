@@ -10,6 +10,8 @@ use talus_core::*;
 pub enum BenchCase {
     /// Column collapse of monodisperse spheres on a floor (LAMMPS/LIGGGHTS side-by-side case).
     Collapse(CollapseArgs),
+    /// A 3D parallel-bonded block crushed between platens while bonds break.
+    Bonded(crate::cmd_bench_bonded::BondedArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -31,6 +33,7 @@ pub struct CollapseArgs {
 pub fn run(case: &BenchCase) -> Result<()> {
     match case {
         BenchCase::Collapse(a) => collapse(a),
+        BenchCase::Bonded(a) => crate::cmd_bench_bonded::run(a),
     }
 }
 

@@ -2,12 +2,22 @@
 
 mod balls_file;
 mod cmd_bench;
+mod cmd_bench_bonded;
+mod cmd_lab;
+mod cmd_check;
 mod cmd_newmark;
+mod cmd_resume;
+mod cmd_run;
+mod cmd_scenario;
 
 use clap::{Parser, Subcommand};
 
 #[derive(Parser, Debug)]
-#[command(name = "talus", version, about = "Discrete-element landslide runout: discs (2D) and spheres (3D) with PFC's contact physics")]
+#[command(
+    name = "talus",
+    version,
+    about = "Discrete-element landslide runout: discs (2D) and spheres (3D) with PFC's contact physics"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -22,6 +32,16 @@ enum Command {
     },
     /// Newmark rigid-block displacement of a slope under an accelerogram.
     Newmark(cmd_newmark::NewmarkArgs),
+    /// Virtual laboratory tests of a bonded material (UCS, biaxial, direct shear, Brazilian).
+    Lab(cmd_lab::LabArgs),
+    /// Build and run a landslide scenario (the built-in 2D example without a file).
+    Run(cmd_run::Args),
+    /// Validate a scenario without running; report timestep, ball count and memory estimates.
+    Check(cmd_check::Args),
+    /// Continue an interrupted run (bit-identical to an uninterrupted one).
+    Resume(cmd_resume::Args),
+    /// The scenario file format: JSON schema or the built-in example.
+    Scenario(cmd_scenario::Args),
 }
 
 fn main() {
@@ -29,9 +49,21 @@ fn main() {
     let r = match &cli.command {
         Command::Bench { case } => cmd_bench::run(case),
         Command::Newmark(a) => cmd_newmark::run(a),
+        Command::Lab(a) => cmd_lab::run(a),
+        Command::Run(a) => cmd_run::run(a).map(exit_with),
+        Command::Check(a) => cmd_check::run(a).map(exit_with),
+        Command::Resume(a) => cmd_resume::run(a).map(exit_with),
+        Command::Scenario(a) => cmd_scenario::run(a).map(exit_with),
     };
     if let Err(e) = r {
         eprintln!("error: {e:#}");
         std::process::exit(1);
+    }
+}
+
+/// Exits with a non-zero code (e.g. 130 after Ctrl-C); returns for 0.
+fn exit_with(code: i32) {
+    if code != 0 {
+        std::process::exit(code);
     }
 }

@@ -6,11 +6,15 @@
 //! (for output); the contact drops the index when a parallel or contact bond breaks, so the
 //! pair then behaves as a plain linear contact and may leave the neighbour list.
 
-use crate::contact::bond::{Bond, BondKind, BreakInfo, BreakMode, ContactBondParams, ParallelBondParams, BONDED};
-use crate::contact::joint::{JointSet, SmoothJointParams};
-use crate::contact::law::{linear_stiffness, BONDED as BONDED_FLAG, NO_BOND};
 use crate::contact::bond::{update, BondKinematics};
-use crate::contact::law::{evaluate, ContactExtra, ContactHistory, ContactOutput, PairState, ACTIVE};
+use crate::contact::bond::{
+    Bond, BondKind, BreakInfo, BreakMode, ContactBondParams, ParallelBondParams, BONDED,
+};
+use crate::contact::joint::{JointSet, SmoothJointParams};
+use crate::contact::law::{
+    evaluate, ContactExtra, ContactHistory, ContactOutput, PairState, ACTIVE,
+};
+use crate::contact::law::{linear_stiffness, BONDED as BONDED_FLAG, NO_BOND};
 use crate::contact::{ContactModel, NormalLaw};
 use crate::detect::{find_pairs, BallContacts, STATE_HIST};
 use crate::math::{Dim, Vector};
@@ -76,6 +80,18 @@ pub struct BondStore<D: Dim> {
     pub cracks: Vec<Crack>,
     /// Bonds that were bonded when installed (the denominator of the breakage ratio).
     pub initial: usize,
+    /// Persistent joint sets: pairs that come into range across one of these planes later
+    /// (at a neighbour-list rebuild) get an unbonded large-strain smooth joint.
+    pub joint_rules: Vec<JointRule<D>>,
+}
+
+/// A persistent joint set (see [`World::install_joints`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct JointRule<D: Dim> {
+    pub set: JointSet<D>,
+    pub params: SmoothJointParams,
+    pub materials: Option<(u16, u16)>,
 }
 
 impl<D: Dim> BondStore<D> {
@@ -86,7 +102,10 @@ impl<D: Dim> BondStore<D> {
         self.bonds.is_empty()
     }
     pub fn counts(&self) -> BondCounts {
-        let mut c = BondCounts { initial: self.initial, ..Default::default() };
+        let mut c = BondCounts {
+            initial: self.initial,
+            ..Default::default()
+        };
         c.intact = self.bonds.iter().filter(|b| b.state == BONDED).count();
         for k in &self.cracks {
             match k.mode {
@@ -180,7 +199,10 @@ pub struct Pcg32 {
 
 impl Pcg32 {
     pub fn new(seed: u64, stream: u64) -> Self {
-        let mut g = Pcg32 { state: 0, inc: (stream << 1) | 1 };
+        let mut g = Pcg32 {
+            state: 0,
+            inc: (stream << 1) | 1,
+        };
         g.next_u32();
         g.state = g.state.wrapping_add(seed);
         g.next_u32();
@@ -244,14 +266,22 @@ impl Fragments {
     pub fn equivalent_diameter<D: Dim>(&self) -> Vec<f64> {
         self.volume
             .iter()
-            .map(|&v| if D::N == 2 { (4.0 * v / std::f64::consts::PI).sqrt() } else { (6.0 * v / std::f64::consts::PI).cbrt() })
+            .map(|&v| {
+                if D::N == 2 {
+                    (4.0 * v / std::f64::consts::PI).sqrt()
+                } else {
+                    (6.0 * v / std::f64::consts::PI).cbrt()
+                }
+            })
             .collect()
     }
     /// Fragments with at least `min_balls` balls, largest first (ties: first ball first):
     /// (fragment number, balls, volume).
     pub fn sorted(&self, min_balls: usize) -> Vec<(usize, usize, f64)> {
-        let mut v: Vec<(usize, usize, f64)> =
-            (0..self.len()).filter(|&f| self.balls[f] >= min_balls).map(|f| (f, self.balls[f], self.volume[f])).collect();
+        let mut v: Vec<(usize, usize, f64)> = (0..self.len())
+            .filter(|&f| self.balls[f] >= min_balls)
+            .map(|f| (f, self.balls[f], self.volume[f]))
+            .collect();
         v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
         v
     }
@@ -285,7 +315,13 @@ impl<D: Dim> World<D> {
 
     /// Map from permanent ball id to current index.
     pub fn id_index(&self) -> Vec<u32> {
-        let n = self.balls.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
+        let n = self
+            .balls
+            .id
+            .iter()
+            .map(|&i| i as usize + 1)
+            .max()
+            .unwrap_or(0);
         let mut map = vec![u32::MAX; n];
         for (k, &id) in self.balls.id.iter().enumerate() {
             map[id as usize] = k as u32;
@@ -329,7 +365,11 @@ impl<D: Dim> World<D> {
                 continue;
             }
             let (m1, m2) = (b.material[i], b.material[j]);
-            let Some(rule) = spec.rules.iter().find(|r| r.matches(m1, m2, b.group[i], b.group[j])) else {
+            let Some(rule) = spec
+                .rules
+                .iter()
+                .find(|r| r.matches(m1, m2, b.group[i], b.group[j]))
+            else {
                 continue;
             };
             let (r1, r2) = (b.radius[i], b.radius[j]);
@@ -344,7 +384,9 @@ impl<D: Dim> World<D> {
                 BondModel::Contact(p) => {
                     let model = self.models.get(m1, m2);
                     let NormalLaw::Linear(ref s) = model.normal else {
-                        return Err(format!("contact bonds need a linear contact model (materials {m1}, {m2})"));
+                        return Err(format!(
+                            "contact bonds need a linear contact model (materials {m1}, {m2})"
+                        ));
                     };
                     let (kn, ks) = linear_stiffness::<D>(s, r1, r2);
                     let mut p = p;
@@ -362,15 +404,31 @@ impl<D: Dim> World<D> {
             self.bonds.initial += 1;
             added += 1;
         }
+        // The bond stiffness enters the critical timestep: recompute it before the next cycle.
+        self.invalidate();
         Ok(added)
     }
 
     /// Give every pair within `gap` whose centres lie on opposite sides of a plane of `set`
     /// the smooth-joint model (replacing a parallel or contact bond there, which is then
     /// removed without counting as a crack). `materials`: only pairs of this material pair.
+    /// The set stays registered: pairs that later come within the neighbour-list range
+    /// across it get an unbonded, large-strain smooth joint (active while touching), so that
+    /// sliding along the plane keeps joint behaviour beyond the first contacts.
     /// Returns the number of joint contacts.
-    pub fn install_joints(&mut self, set: &JointSet<D>, p: &SmoothJointParams, gap: f64, materials: Option<(u16, u16)>) -> Result<usize, String> {
+    pub fn install_joints(
+        &mut self,
+        set: &JointSet<D>,
+        p: &SmoothJointParams,
+        gap: f64,
+        materials: Option<(u16, u16)>,
+    ) -> Result<usize, String> {
         p.validate()?;
+        self.bonds.joint_rules.push(JointRule {
+            set: *set,
+            params: *p,
+            materials,
+        });
         self.ensure_pairs_within(gap)?;
         let b = &self.balls;
         let mut added = 0;
@@ -386,7 +444,9 @@ impl<D: Dim> World<D> {
             if gp > gap {
                 continue;
             }
-            let Some(jn) = set.cut(b.pos[i], b.pos[j]) else { continue };
+            let Some(jn) = set.cut(b.pos[i], b.pos[j]) else {
+                continue;
+            };
             let old = self.contacts.extra[k].bond;
             if old != NO_BOND {
                 let ob = &mut self.bonds.bonds[old as usize];
@@ -410,7 +470,48 @@ impl<D: Dim> World<D> {
             self.bonds.bonds.push(bond);
             added += 1;
         }
+        // The bond stiffness enters the critical timestep: recompute it before the next cycle.
+        self.invalidate();
         Ok(added)
+    }
+
+    /// Called after each neighbour-list rebuild: pairs without a bond that cross a registered
+    /// joint set get an unbonded large-strain smooth joint.
+    pub(crate) fn attach_registered_joints(&mut self) {
+        if self.bonds.joint_rules.is_empty() {
+            return;
+        }
+        let b = &self.balls;
+        let c = &mut self.contacts;
+        for k in 0..c.i.len() {
+            if c.extra[k].bond != NO_BOND {
+                continue;
+            }
+            let (i, j) = (c.i[k] as usize, c.j[k] as usize);
+            let (m1, m2) = (b.material[i], b.material[j]);
+            for rule in &self.bonds.joint_rules {
+                if let Some((a, q)) = rule.materials {
+                    if !((a == m1 && q == m2) || (a == m2 && q == m1)) {
+                        continue;
+                    }
+                }
+                let Some(jn) = rule.set.cut(b.pos[i], b.pos[j]) else {
+                    continue;
+                };
+                let mut p = rule.params;
+                p.bonded = false;
+                p.large_strain = true;
+                let mut bond = Bond::joint(&p, jn, b.radius[i], b.radius[j]);
+                bond.id1 = b.id[i];
+                bond.id2 = b.id[j];
+                bond.mat1 = m1;
+                bond.mat2 = m2;
+                // A new contact may already touch: the linear force it carried is dropped.
+                attach_bond(c, k, self.bonds.bonds.len() as u32);
+                self.bonds.bonds.push(bond);
+                break;
+            }
+        }
     }
 
     /// Fragments: connected components of balls linked by intact bonds (parallel, contact,
@@ -425,7 +526,9 @@ impl<D: Dim> World<D> {
                 continue;
             }
             let (a, c) = (map.get(bd.id1 as usize), map.get(bd.id2 as usize));
-            let (Some(&a), Some(&c)) = (a, c) else { continue };
+            let (Some(&a), Some(&c)) = (a, c) else {
+                continue;
+            };
             if a == u32::MAX || c == u32::MAX {
                 continue;
             }
@@ -439,7 +542,7 @@ impl<D: Dim> World<D> {
         let mut label = vec![u32::MAX; n];
         let mut root_label = vec![u32::MAX; n];
         let mut fr = Fragments::default();
-        for i in 0..n {
+        for (i, li) in label.iter_mut().enumerate() {
             let r = find(&mut parent, i as u32) as usize;
             if root_label[r] == u32::MAX {
                 root_label[r] = fr.balls.len() as u32;
@@ -447,7 +550,7 @@ impl<D: Dim> World<D> {
                 fr.volume.push(0.0);
             }
             let f = root_label[r];
-            label[i] = f;
+            *li = f;
             fr.balls[f as usize] += 1;
             fr.volume[f as usize] += D::ball_volume(self.balls.radius[i]);
         }
@@ -467,11 +570,17 @@ impl<D: Dim> World<D> {
             if bd.state == crate::contact::bond::NEVER && bd.kind != BondKind::Joint {
                 continue;
             }
-            let (Some(&a), Some(&c)) = (map.get(bd.id1 as usize), map.get(bd.id2 as usize)) else { continue };
+            let (Some(&a), Some(&c)) = (map.get(bd.id1 as usize), map.get(bd.id2 as usize)) else {
+                continue;
+            };
             if a == u32::MAX || c == u32::MAX {
                 continue;
             }
-            out.push((self.balls.pos[a as usize], self.balls.pos[c as usize], k as u32));
+            out.push((
+                self.balls.pos[a as usize],
+                self.balls.pos[c as usize],
+                k as u32,
+            ));
         }
         out
     }
@@ -504,7 +613,11 @@ pub(crate) fn bonded_pair<D: Dim>(
         x.fn_el = 0.0;
         x.mr = D::Ang::ZERO;
         x.fd = D::Vector::ZERO;
-        ContactOutput { f: bf.f, m: bf.m, ..Default::default() }
+        ContactOutput {
+            f: bf.f,
+            m: bf.m,
+            ..Default::default()
+        }
     } else {
         let mut r = evaluate(m, ps, h, x, dt, energy);
         r.f += bf.f;
@@ -519,7 +632,11 @@ pub(crate) fn bonded_pair<D: Dim>(
         }
     }
     if let Some(info) = bf.broke {
-        events.push(BreakEvent { bond: idx, point, info });
+        events.push(BreakEvent {
+            bond: idx,
+            point,
+            info,
+        });
         if bond.kind != BondKind::Joint {
             h.flags &= !BONDED_FLAG;
             x.bond = NO_BOND;
@@ -548,7 +665,11 @@ impl<D: Dim> World<D> {
             let (i, j) = (c.i[k] as usize, c.j[k] as usize);
             let d = b.pos[j] - b.pos[i];
             let dist = d.norm();
-            let n = if dist > 0.0 { d / dist } else { D::Vector::from3([1.0, 0.0, 0.0]) };
+            let n = if dist > 0.0 {
+                d / dist
+            } else {
+                D::Vector::from3([1.0, 0.0, 0.0])
+            };
             out.push((i, j, n, kn, ks, kt.max(kb)));
         }
         out
@@ -558,6 +679,149 @@ impl<D: Dim> World<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::contact::bond::{BondStiffness, ParallelBondParams};
+    use crate::contact::{ContactModel, ContactTable};
+    use crate::math::{D2, D3};
+    use crate::world::Timestep;
+
+    fn spec(ten: f64, coh: f64) -> BondSpec {
+        let p = ParallelBondParams {
+            rmul: 1.0,
+            stiffness: BondStiffness::Deformability {
+                emod: 1e9,
+                kratio: 2.0,
+            },
+            ten,
+            coh,
+            fa: 0.0,
+            mcf: 1.0,
+        };
+        BondSpec {
+            rules: vec![BondRule {
+                materials: None,
+                groups: None,
+                model: BondModel::Parallel(p),
+                scatter: StrengthScatter::default(),
+            }],
+            gap: 1e-6,
+            seed: 3,
+        }
+    }
+
+    /// Two touching balls, both velocity-fixed, pulled apart along `dir` at speed v: each
+    /// cycle the bond force grows by k̄_nĀ v Δt exactly; it breaks in tension on the first
+    /// cycle at which F̄ ≥ σ̄_c Ā, and after the break no force remains (the balls are apart).
+    fn two_ball_tension<D: Dim>(dir: D::Vector) {
+        let r = 0.01;
+        let mut w = World::<D>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear_deformability(1e9, 2.0, 0.5),
+        ));
+        w.timestep = Timestep::Fixed(1e-6);
+        w.balls.add(D::Vector::ZERO, r, 2000.0, 0);
+        w.balls.add(dir * (2.0 * r), r, 2000.0, 0);
+        for i in 0..2 {
+            for k in 0..D::N {
+                w.balls.fix_translation(i, k, true);
+            }
+            for k in 0..<D::Ang as Vector>::DOF {
+                w.balls.fix_rotation(i, k, true);
+            }
+        }
+        let ten = 1e6;
+        assert_eq!(w.install_bonds(&spec(ten, 1e12)).unwrap(), 1);
+        let v = 0.01;
+        w.balls.vel[1] = dir * v;
+        let bd = w.bonds().bonds[0];
+        let step_force = bd.kn * bd.geom.area * v * 1e-6;
+        let f_break = ten * bd.geom.area;
+        let mut k = 0u64;
+        while w.bonds().cracks.is_empty() {
+            w.step().unwrap();
+            k += 1;
+            if k == 10 {
+                // Bond stiffness: the force is exactly k̄_nĀ × opening (opening = 10 v Δt).
+                let f = w.balls.last_force(1).dot(dir);
+                assert!(
+                    ((-f) - 10.0 * step_force).abs() < 1e-9 * 10.0 * step_force,
+                    "{f} vs {}",
+                    10.0 * step_force
+                );
+            }
+            assert!(k < 10 * (f_break / step_force) as u64, "never broke");
+        }
+        let c = w.bonds().cracks[0];
+        assert_eq!(c.mode, BreakMode::Tension);
+        // Broke on the first cycle at or past the strength: within one force increment.
+        let sigma = c.info.sigma;
+        assert!(
+            sigma >= ten && sigma < ten + step_force / bd.geom.area * (1.0 + 1e-9),
+            "σ at break {sigma}"
+        );
+        assert_eq!(w.bond_counts().intact, 0);
+        w.step().unwrap();
+        assert_eq!(w.balls.last_force(1), D::Vector::ZERO);
+        // The crack sits at the contact point, midway between the centres.
+        let mid = (w.balls.pos[0] + w.balls.pos[1]) * 0.5;
+        let cp = D::Vector::from3(c.pos);
+        assert!((cp - mid).norm() < 0.05 * r);
+    }
+
+    #[test]
+    fn two_balls_break_in_tension_at_strength_in_the_world_2d_3d() {
+        two_ball_tension::<D2>(glam::DVec2::new(0.6, 0.8));
+        two_ball_tension::<D3>(glam::DVec3::new(2.0, -1.0, 2.0) / 3.0);
+    }
+
+    #[test]
+    fn bonds_enter_the_timestep_and_fragments_count_components() {
+        let r = 0.01;
+        let mut w = World::<D2>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear_deformability(1e9, 2.0, 0.5),
+        ));
+        // Three touching balls in a row and one apart.
+        for x in [0.0, 2.0 * r, 4.0 * r, 10.0 * r] {
+            w.balls.add(glam::DVec2::new(x, 0.0), r, 2000.0, 0);
+        }
+        w.prime_now().unwrap();
+        let dt0 = w.critical_timestep();
+        assert_eq!(w.install_bonds(&spec(1e6, 1e6)).unwrap(), 2);
+        let dt1 = w.critical_timestep();
+        assert!(
+            dt1 < dt0,
+            "bond stiffness must shorten the critical step: {dt1} vs {dt0}"
+        );
+        let f = w.fragments();
+        assert_eq!(f.balls, vec![3, 1]);
+        assert_eq!(f.label, vec![0, 0, 0, 1]);
+        let d = f.equivalent_diameter::<D2>();
+        assert!((d[0] - 2.0 * r * 3f64.sqrt()).abs() < 1e-12);
+        // The same seed gives the same strengths.
+        let mut s2 = spec(1e6, 1e6);
+        if let BondModel::Parallel(_) = s2.rules[0].model {
+            s2.rules[0].scatter = StrengthScatter {
+                ten_sd: 1e5,
+                coh_sd: 1e5,
+            };
+        }
+        let strengths = |seed: u64| {
+            let mut w2 = World::<D2>::new(ContactTable::uniform(
+                1,
+                ContactModel::linear_deformability(1e9, 2.0, 0.5),
+            ));
+            for x in [0.0, 2.0 * r, 4.0 * r] {
+                w2.balls.add(glam::DVec2::new(x, 0.0), r, 2000.0, 0);
+            }
+            let mut sp = s2.clone();
+            sp.seed = seed;
+            w2.install_bonds(&sp).unwrap();
+            w2.bonds().bonds.iter().map(|b| b.ten).collect::<Vec<_>>()
+        };
+        assert_eq!(strengths(5), strengths(5));
+        assert_ne!(strengths(5), strengths(6));
+    }
 
     #[test]
     fn pcg_is_reproducible_and_normal_has_right_moments() {

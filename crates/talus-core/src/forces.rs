@@ -2,6 +2,8 @@
 //! a fixed order (with ball–wall contacts computed per ball), body forces and local damping.
 
 use crate::balls::Balls;
+use crate::bonds::{bonded_pair, BreakEvent};
+use crate::contact::bond::Bond;
 use crate::contact::law::{evaluate, ContactHistory, PairState, BONDED};
 use crate::contact::ContactTable;
 use crate::detect::{BallContacts, PairForce, WallContact, WallContacts, STATE_HIST, STATE_OUT};
@@ -55,10 +57,11 @@ pub(crate) struct ForceParams<'a, D: Dim> {
 pub(crate) fn pair_pass<D: Dim>(
     balls: &mut Balls<D>,
     c: &mut BallContacts<D>,
+    bonds: &mut [Bond<D>],
     p: &ForceParams<D>,
     energies: &mut Vec<[f64; 3]>,
     xr: &mut Vec<(D::Vector, f64)>,
-) -> OverlapWatch {
+) -> (OverlapWatch, Vec<BreakEvent<D>>) {
     // Centre and radius side by side: the far-pair test then reads one cache line per ball.
     xr.resize(balls.len(), (D::Vector::ZERO, 0.0));
     xr.par_iter_mut()
@@ -77,6 +80,7 @@ pub(crate) fn pair_pass<D: Dim>(
     let extra = SharedMut::new(c.extra.as_mut_slice());
     let out = SharedMut::new(c.out.as_mut_slice());
     let state = SharedMut::new(c.state.as_mut_slice());
+    let sbond = SharedMut::new(bonds);
     let mut force = std::mem::take(&mut balls.force);
     let mut moment = std::mem::take(&mut balls.moment);
     let mut fmag = std::mem::take(&mut balls.force_mag);
@@ -91,6 +95,7 @@ pub(crate) fn pair_pass<D: Dim>(
         .into_par_iter()
         .map(|blk| {
             let mut watch = OverlapWatch::default();
+            let mut breaks = Vec::new();
             for i in blk * BLOCK..((blk + 1) * BLOCK).min(nb) {
                 let (pi, ri) = xr[i];
                 let (vi, wi, mi, mati) = (vel[i], spin[i], mass[i], mat[i]);
@@ -109,7 +114,9 @@ pub(crate) fn pair_pass<D: Dim>(
                     // that the energy ledger books the second half of its last dashpot force.
                     let opening =
                         energy && d2 >= rs * rs && *st != 0 && unsafe { hist.get(k) }.is_active();
-                    if d2 >= rs * rs && !opening {
+                    // A bonded pair is evaluated every cycle whatever its gap.
+                    let bonded = *st != 0 && unsafe { hist.get(k) }.is_bonded();
+                    if d2 >= rs * rs && !opening && !bonded {
                         // Far pair: touch only the state byte unless something must be forgotten.
                         if *st != 0 {
                             let h = unsafe { hist.get(k) };
@@ -147,7 +154,13 @@ pub(crate) fn pair_pass<D: Dim>(
                         spin_n: 0.5 * D::twist(wi + spin[j], n),
                     };
                     let m = p.models.get(mati, mat[j]);
-                    let r = evaluate(m, &ps, h, x, dt, energy);
+                    let r = if bonded {
+                        // SAFETY: a bond record belongs to exactly one pair.
+                        let bd = unsafe { sbond.get(x.bond as usize) };
+                        bonded_pair(m, &ps, h, x, bd, dt, energy, pi + ai, &mut breaks)
+                    } else {
+                        evaluate(m, &ps, h, x, dt, energy)
+                    };
                     *o = PairForce {
                         f: r.f,
                         tj: D::cross_vv(aj, r.f) + r.m,
@@ -181,9 +194,13 @@ pub(crate) fn pair_pass<D: Dim>(
                     *smag.get(i) = mag;
                 }
             }
-            watch
+            (watch, breaks)
         })
-        .reduce(OverlapWatch::default, worse);
+        // Order-preserving reduction: break events come out in ball order.
+        .reduce(|| (OverlapWatch::default(), Vec::new()), |(wa, mut ea), (wb, eb)| {
+            ea.extend(eb);
+            (worse(wa, wb), ea)
+        });
     balls.force = force;
     balls.moment = moment;
     balls.force_mag = fmag;

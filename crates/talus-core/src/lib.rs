@@ -2,6 +2,7 @@
 //! cycle. No file formats, no TOML, no CLI.
 
 pub mod balls;
+pub mod bonds;
 pub mod contact;
 pub mod detect;
 pub mod forces;

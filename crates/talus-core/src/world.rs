@@ -146,6 +146,8 @@ pub struct World<D: Dim> {
     pub reorder_interval: u64,
     pub(crate) contacts: BallContacts<D>,
     pub(crate) wall_contacts: WallContacts<D>,
+    /// Bonds (parallel, contact, smooth joints) and the crack log.
+    pub(crate) bonds: crate::bonds::BondStore<D>,
     ref_pos: Vec<D::Vector>,
     primed: bool,
     strain_energy: f64,
@@ -178,6 +180,7 @@ impl<D: Dim> World<D> {
             reorder_interval: 0,
             contacts: BallContacts::default(),
             wall_contacts: WallContacts::default(),
+            bonds: crate::bonds::BondStore::default(),
             ref_pos: vec![],
             primed: false,
             strain_energy: 0.0,
@@ -224,6 +227,7 @@ impl<D: Dim> World<D> {
         }
         let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
         self.contacts.rebuild(pairs, self.balls.len());
+        self.attach_registered_joints();
         self.wall_contacts
             .rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
         self.ref_pos.clone_from(&self.balls.pos);
@@ -282,13 +286,10 @@ impl<D: Dim> World<D> {
             magnitudes: self.track_ratios,
             overlap_limit: self.max_overlap_ratio,
         };
-        let w1 = pair_pass(
-            &mut self.balls,
-            &mut self.contacts,
-            &params,
-            &mut self.pair_energy,
-            &mut self.xr,
-        );
+        let (w1, breaks) = pair_pass(&mut self.balls, &mut self.contacts, &mut self.bonds.bonds, &params, &mut self.pair_energy, &mut self.xr);
+        if !breaks.is_empty() {
+            self.bonds.record(&breaks, self.time);
+        }
         let t1 = Instant::now();
         let w2 = gather(
             &mut self.balls,
@@ -642,6 +643,11 @@ impl<D: Dim> World<D> {
             };
             add(i, nrm, kne, kse, krv, b.radius[i]);
             add(j, nrm, kne, kse, krv, b.radius[j]);
+        }
+        // Intact bonds add their stiffness (MODELS.md §3.3).
+        for (i, j, nrm, kn, ks, kr) in self.bond_stiffnesses() {
+            add(i, nrm, kn, ks, kr, b.radius[i]);
+            add(j, nrm, kn, ks, kr, b.radius[j]);
         }
         let wc = &self.wall_contacts;
         for bi in 0..wc.start.len().saturating_sub(1) {

@@ -143,7 +143,7 @@ impl ParallelBondParams {
                 }
             }
             BondStiffness::PerArea { kn, ks } => {
-                if !(kn > 0.0 && kn.is_finite()) || !(ks >= 0.0 && ks.is_finite()) {
+                if !(kn > 0.0 && kn.is_finite() && ks >= 0.0 && ks.is_finite()) {
                     return Err(format!(
                         "bond stiffnesses must be kn > 0, ks ≥ 0 [Pa/m], got {kn}, {ks}"
                     ));
@@ -311,20 +311,18 @@ impl<D: Dim> Bond<D> {
         self.state == BONDED
     }
 
-    /// Whether the pair must stay in the contact list whatever its gap.
-    #[inline]
-    pub fn persists(&self) -> bool {
-        self.state == BONDED || (self.kind == BondKind::Joint && !self.large_strain)
-    }
-
     /// Bond normal stiffness K̄_n = k̄_n Ā and shear stiffness K̄_s [N/m] (contact bond: k_n, k_s),
     /// and angular stiffnesses (twist k̄_s J̄, bend k̄_n Ī) [N·m/rad], for the timestep.
-    /// Zero once broken.
+    /// Zero once a parallel or contact bond has broken; a smooth joint keeps its stiffness
+    /// (it replaces the linear contact whether bonded or not).
     pub fn stiffness(&self) -> (f64, f64, f64, f64) {
+        let g = &self.geom;
+        if self.kind == BondKind::Joint {
+            return (self.kn * g.area, self.ks * g.area, 0.0, 0.0);
+        }
         if !self.is_bonded() {
             return (0.0, 0.0, 0.0, 0.0);
         }
-        let g = &self.geom;
         match self.kind {
             BondKind::Parallel => (
                 self.kn * g.area,
@@ -333,7 +331,7 @@ impl<D: Dim> Bond<D> {
                 self.kn * g.inertia,
             ),
             BondKind::Contact => (self.kn, self.ks, 0.0, 0.0),
-            BondKind::Joint => (self.kn * g.area, self.ks * g.area, 0.0, 0.0),
+            BondKind::Joint => unreachable!("handled above"),
         }
     }
 

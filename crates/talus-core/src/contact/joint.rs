@@ -33,6 +33,8 @@ pub struct SmoothJointParams {
 }
 
 impl SmoothJointParams {
+    /// Negated comparisons reject NaN as well.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn validate(&self) -> Result<(), String> {
         if !(self.kn > 0.0 && self.kn.is_finite() && self.ks >= 0.0 && self.ks.is_finite()) {
             return Err(format!(
