@@ -69,7 +69,7 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;
-    let records = crate::balls_file::read_balls_3d(&a.input)?;
+    let records = talus_io::balls::read_balls_3d(&a.input)?;
     let mut w = World::<D3>::new(ContactTable::uniform(1, collapse_model()));
     w.timestep = Timestep::Fixed(1.0e-5);
     w.skin = 0.002;
@@ -78,11 +78,14 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     w.reorder_interval = 20;
     // The peers do not measure unbalanced forces; neither does the timed loop.
     w.track_ratios = false;
-    for r in &records {
-        let i = w.balls.len();
-        w.balls.add(DVec3::from_array(r.pos), r.radius, 2500.0, 0);
-        w.balls.vel[i] = DVec3::from_array(r.vel);
-        w.balls.spin[i] = DVec3::from_array(r.spin);
+    for k in 0..records.pos.len() {
+        w.balls.add(DVec3::from_array(records.pos[k]), records.radius[k], 2500.0, 0);
+        if let Some(v) = &records.vel {
+            w.balls.vel[k] = DVec3::from_array(v[k]);
+        }
+        if let Some(s) = &records.spin {
+            w.balls.spin[k] = DVec3::from_array(s[k]);
+        }
     }
     w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
     if let Some(hw) = a.side_walls {

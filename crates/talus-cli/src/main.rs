@@ -1,6 +1,5 @@
 //! The `talus` binary: parse the command line, dispatch once, report.
 
-mod balls_file;
 mod cmd_bench;
 mod cmd_bench_bonded;
 mod cmd_lab;
