@@ -335,6 +335,18 @@ pub fn finish<D: Dim>(sc: &Scenario, w: &mut World<D>) -> Result<()> {
     set_rotation_fixed(w, false);
     layers::assign::<D>(sc, w);
     w.retain_walls(|wall| !wall.name.starts_with(CONTAINMENT));
+    if let Some(spec) = &sc.bonds {
+        // The PFC workflow: bond the settled packing, switch the linear contacts to the
+        // incremental normal law (so bonding locks in no force jump), then calm and reset.
+        w.invalidate();
+        w.prime_now()?;
+        let n = w.install_bonds(spec).map_err(|e| Error::Io(format!("installing bonds: {e}")))?;
+        if n == 0 {
+            let src = Source::new(&sc.file, sc.text.clone());
+            return Err(src.error(&KeyPath::root().key("bonds"), "no pair of balls matched a bond rule within the installation gap").into());
+        }
+        w.models.iter_mut().for_each(|m| m.lin_mode = talus_core::LinMode::Incremental);
+    }
     w.calm();
     w.reset_displacements();
     w.time = 0.0;

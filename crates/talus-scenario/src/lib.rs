@@ -30,6 +30,7 @@ pub mod monitors;
 pub mod observe;
 pub mod output_vtk;
 pub mod progress;
+pub mod quake;
 pub mod run;
 pub mod schema;
 pub mod stages;

@@ -178,6 +178,25 @@ fn run_dim<D: Dim>(sc: &Scenario, opt: &RunOptions, obs: &mut dyn Observer) -> R
         initial,
         ..Default::default()
     };
+    if let Some(q) = &sc.earthquake {
+        let (pm, report) = crate::quake::process(q)?;
+        for line in report.to_string().lines() {
+            obs.info(&format!("earthquake: {line}"));
+        }
+        crate::quake::write_outputs(&pm, out, sc.output.figures)?;
+        let qs = crate::quake::install(q, &pm, &mut w);
+        obs.info(&format!(
+            "earthquake: {} samples of {} s from t = {} s, {}; peak |a| {:.3} m/s² at t = {:.3} s",
+            pm.len(),
+            pm.dt,
+            q.start_time,
+            if q.mode == crate::schema::QuakeMode::Walls { format!("moving {} terrain wall(s)", w.walls.len()) } else { "as base acceleration on every ball".to_string() },
+            qs.peak,
+            qs.peak_time
+        ));
+        st.quake = Some(qs);
+        triggers::watch(sc, &mut st, 0.0);
+    }
     output_vtk::write_walls(out, "vtk/walls.vtp", &w)?;
     run_loop(sc, &mut w, &mut st, opt, obs)
 }
@@ -335,6 +354,9 @@ fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &Ru
         }
         for line in triggers::apply_due(sc, st, w) {
             obs.info(&line);
+        }
+        if let Some(q) = &st.quake {
+            crate::quake::apply_base(q, w);
         }
         if let Err(e) = w.step() {
             hist.flush()?;

@@ -58,9 +58,9 @@ pub struct RawScenario {
     /// Outputs: histories, VTK, figures.
     #[serde(default)]
     pub output: RawOutput,
-    /// Reserved for bonds (parallel bonds, contact bonds): not yet available, rejected.
+    /// Bonds (parallel or contact bonds per material pair), installed after settling.
     #[serde(default)]
-    pub bonds: Option<serde_json::Value>,
+    pub bonds: Option<RawBonds>,
     /// Reserved for smooth joints: not yet available, rejected.
     #[serde(default)]
     pub joints: Option<serde_json::Value>,
@@ -358,9 +358,112 @@ pub struct RawTrigger {
     /// Changes applied at a time or on an event, in order.
     #[serde(default)]
     pub events: Vec<RawEvent>,
-    /// Reserved hook for earthquake wall motion (crates/talus-seismic); not yet wired, rejected.
+    /// Earthquake loading from an accelerogram (processed by talus-seismic).
     #[serde(default)]
-    pub earthquake: Option<serde_json::Value>,
+    pub earthquake: Option<RawEarthquake>,
+}
+
+/// How the earthquake acts on the model.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum QuakeMode {
+    /// Every terrain wall moves with the ground velocity (the integrated, processed record).
+    #[default]
+    Walls,
+    /// Walls stay put; every ball feels the uniform inertial force −m a_g(t) (the model is
+    /// seen in the frame of the moving ground).
+    BaseAcceleration,
+}
+
+/// Record units.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+pub enum RecordUnit {
+    /// Multiples of standard gravity (9.80665 m/s²).
+    #[serde(rename = "g")]
+    G,
+    /// m/s².
+    #[serde(rename = "m/s2")]
+    MPerS2,
+    /// cm/s² (gal).
+    #[serde(rename = "cm/s2")]
+    CmPerS2,
+}
+
+/// Recorded component of a single-record earthquake.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum RecordComponent {
+    /// East–west (positive east).
+    Ew,
+    /// North–south (positive north).
+    Ns,
+    /// Up–down (positive up).
+    Ud,
+}
+
+/// Earthquake loading: one to three recorded components (PEER `.AT2`, USGS `.smc`, or text
+/// columns), processed in the fixed order resample → window → scale → orient → baseline →
+/// filter → integrate. Give `record` (+ `component`) or any of `ew`, `ns`, `ud`.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawEarthquake {
+    /// A single record file.
+    #[serde(default)]
+    pub record: Option<String>,
+    /// The component `record` holds: `ew` (default), `ns` or `ud`.
+    #[serde(default)]
+    pub component: Option<RecordComponent>,
+    /// East–west record file (positive east).
+    #[serde(default)]
+    pub ew: Option<String>,
+    /// North–south record file (positive north).
+    #[serde(default)]
+    pub ns: Option<String>,
+    /// Vertical record file (positive up).
+    #[serde(default)]
+    pub ud: Option<String>,
+    /// Unit of the values: `"g"`, `"m/s2"` or `"cm/s2"`; overrides the header of AT2/SMC
+    /// files; text columns default to g.
+    #[serde(default)]
+    pub unit: Option<RecordUnit>,
+    /// Sample interval of single-column text files [s].
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Resample to this interval [s] (linear interpolation).
+    #[serde(default)]
+    pub resample_dt: Option<f64>,
+    /// Keep the record between these times `[t0, t1]` [s].
+    #[serde(default)]
+    pub window: Option<[f64; 2]>,
+    /// Scale each horizontal component to this peak acceleration [m/s²].
+    #[serde(default)]
+    pub target_pga: Option<f64>,
+    /// Scale the vertical component to this peak acceleration [m/s²].
+    #[serde(default)]
+    pub target_pga_vertical: Option<f64>,
+    /// 2D: azimuth of the model's +x direction [degrees clockwise from north]; the horizontal
+    /// acceleration is a_H = a_EW sin(az) + a_NS cos(az) (default 90: +x is east).
+    #[serde(default)]
+    pub azimuth: Option<f64>,
+    /// 3D: azimuth of model +x [degrees clockwise from north] (default 90: x east, y north).
+    #[serde(default)]
+    pub x_azimuth: Option<f64>,
+    /// Remove a least-squares polynomial of this order from each model component.
+    #[serde(default)]
+    pub baseline_order: Option<usize>,
+    /// Zero-phase Butterworth band `[low, high]` [Hz]; 0 for `low` is a low-pass, 0 for
+    /// `high` a high-pass.
+    #[serde(default)]
+    pub band: Option<[f64; 2]>,
+    /// Butterworth order (default 4).
+    #[serde(default)]
+    pub filter_order: Option<usize>,
+    /// Simulated time at which the processed motion starts [s] (default 0).
+    #[serde(default)]
+    pub start_time: Option<f64>,
+    /// `walls` (default) or `base_acceleration`.
+    #[serde(default)]
+    pub mode: Option<QuakeMode>,
 }
 
 /// An event that fires the trigger.
@@ -369,7 +472,8 @@ pub struct RawTrigger {
 pub enum EventKind {
     /// The first moment the kinetic energy falls below 90 % of its running peak.
     PeakKineticEnergy,
-    /// After the peak base acceleration (needs earthquake loading).
+    /// At the time of the peak absolute base acceleration (any model component) of
+    /// `[trigger.earthquake]`.
     PeakBaseAcceleration,
 }
 
@@ -460,4 +564,92 @@ pub struct RawOutput {
     /// Times of the speed-coloured snapshots [s] (default: 0, ¼, ½ and ¾ of `end_time`, and the final state).
     #[serde(default)]
     pub snapshots: Option<Vec<f64>>,
+}
+
+/// Bond model family.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum BondKind {
+    /// PFC parallel bond (`linearpbond`).
+    #[default]
+    Parallel,
+    /// PFC contact bond (`linearcbond`).
+    Contact,
+}
+
+/// Bonds, installed after settling (the PFC workflow: bond the touching pairs, switch the
+/// linear contacts to the incremental normal law, calm, reset displacements).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawBonds {
+    /// Largest contact gap bonded [m] (default 0: touching pairs only).
+    #[serde(default)]
+    pub gap: Option<f64>,
+    /// Seed of the strength scatter (default: the build seed).
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Bond rules; the first that matches a pair applies.
+    pub pair: Vec<RawBondPair>,
+}
+
+/// Bond parameters for one material pair (or every pair without `materials`). Parallel bonds
+/// take the PFC5 form (`rmul`, `emod` + `kratio` or `kn` + `ks`, `ten`, `coh`, `fa`, `mcf`) or
+/// the older PFC4 form (`radius_factor`, `kn`, `ks`, `n_strength`, `s_strength`); contact
+/// bonds take `tensile_force` and `shear_force`.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawBondPair {
+    /// The two materials (default: any pair).
+    #[serde(default)]
+    pub materials: Option<Vec<String>>,
+    /// `parallel` or `contact`.
+    pub model: BondKind,
+    /// PFC5 radius multiplier λ̄ [-] (default 1).
+    #[serde(default)]
+    pub rmul: Option<f64>,
+    /// PFC5 bond effective modulus Ē* [Pa] (with `kratio`).
+    #[serde(default)]
+    pub emod: Option<f64>,
+    /// PFC5 bond stiffness ratio κ̄* [-].
+    #[serde(default)]
+    pub kratio: Option<f64>,
+    /// Bond normal stiffness per unit area [Pa/m] (PFC5 `pb_kn` or PFC4 `pb_kn`).
+    #[serde(default)]
+    pub kn: Option<f64>,
+    /// Bond shear stiffness per unit area [Pa/m].
+    #[serde(default)]
+    pub ks: Option<f64>,
+    /// PFC5 tensile strength σ̄_c [Pa].
+    #[serde(default)]
+    pub ten: Option<f64>,
+    /// PFC5 cohesion c̄ [Pa].
+    #[serde(default)]
+    pub coh: Option<f64>,
+    /// PFC5 friction angle φ̄ [degrees] (default 0).
+    #[serde(default)]
+    pub fa: Option<f64>,
+    /// PFC5 moment contribution factor β̄ [-] (default 1).
+    #[serde(default)]
+    pub mcf: Option<f64>,
+    /// PFC4 bond radius factor λ̄ [-].
+    #[serde(default)]
+    pub radius_factor: Option<f64>,
+    /// PFC4 normal strength σ̄_c [Pa].
+    #[serde(default)]
+    pub n_strength: Option<f64>,
+    /// PFC4 shear strength τ̄_c [Pa].
+    #[serde(default)]
+    pub s_strength: Option<f64>,
+    /// Contact bond tensile strength T_F [N].
+    #[serde(default)]
+    pub tensile_force: Option<f64>,
+    /// Contact bond shear strength S_F [N].
+    #[serde(default)]
+    pub shear_force: Option<f64>,
+    /// Standard deviation of the tensile strength (Pa or N) [default 0].
+    #[serde(default)]
+    pub ten_sd: Option<f64>,
+    /// Standard deviation of the cohesion / shear strength (Pa or N) [default 0].
+    #[serde(default)]
+    pub coh_sd: Option<f64>,
 }

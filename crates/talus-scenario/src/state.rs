@@ -51,6 +51,8 @@ pub struct RunState {
     pub run_steps: u64,
     /// Log of applied triggers.
     pub log: Vec<String>,
+    /// The earthquake's peak time and (base-acceleration mode) its series.
+    pub quake: Option<crate::quake::QuakeState>,
     /// Why the run ended (`end_time`, `kinetic_energy`), `None` while it goes on.
     pub finished: Option<String>,
 }

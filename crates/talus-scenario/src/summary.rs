@@ -72,8 +72,10 @@ pub struct Summary {
     /// speed, and the kinetic-energy fraction that ends motion.
     pub stage_thresholds: [f64; 3],
     pub deposit: Deposit,
-    /// Broken / total bonds; null while bonds are not available.
+    /// Broken / installed bonds; null without `[bonds]`.
     pub bond_breakage_ratio: Option<f64>,
+    /// Bonds installed, intact, broken in tension and in shear (cracks); null without bonds.
+    pub bonds: Option<talus_core::bonds::BondCounts>,
     pub monitors: Vec<MonitorSummary>,
     pub build: BuildReport,
     pub triggers: Vec<String>,
@@ -165,7 +167,8 @@ pub fn compute<D: Dim>(sc: &Scenario, w: &World<D>, st: &RunState, terrain: &Ter
         stages: stages::detect(h, fraction),
         stage_thresholds: [stages::START, stages::HIGH, fraction],
         deposit: deposit::measure(w, terrain, dir),
-        bond_breakage_ratio: None,
+        bond_breakage_ratio: sc.bonds.as_ref().map(|_| w.bond_counts().breakage_ratio()),
+        bonds: sc.bonds.as_ref().map(|_| w.bond_counts()),
         monitors,
         build: st.build.clone(),
         triggers: st.log.clone(),
@@ -195,6 +198,9 @@ impl Summary {
         let d = &self.deposit;
         s += &format!("deposit             length {:.1} m{}, max thickness {:.1} m, plan area {:.4e} {area}, volume {:.4e} {vol}\n", d.length_m, d.width_m.map_or(String::new(), |w| format!(", width {w:.1} m")), d.max_thickness_m, d.plan_area_m2, d.volume_m3);
         s += &format!("bond breakage ratio {}\n", self.bond_breakage_ratio.map_or("n/a (no bonds)".to_string(), |r| format!("{r:.3}")));
+        if let Some(c) = &self.bonds {
+            s += &format!("bonds: {} installed, {} intact; cracks: {} tensile, {} shear\n", c.initial, c.intact, c.broken_tension, c.broken_shear);
+        }
         s
     }
 }

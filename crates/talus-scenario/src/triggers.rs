@@ -1,5 +1,6 @@
 //! Triggers: timed or event-driven changes to friction (strength loss, residual friction),
-//! dashpots, local damping and gravity. Earthquake wall motion will plug in here.
+//! dashpots, local damping and gravity; `peak_base_acceleration` follows `[trigger.earthquake]`
+//! (see `quake`).
 
 use crate::state::RunState;
 use crate::validate::{Event, Scenario, When};
@@ -12,10 +13,20 @@ pub fn watch(sc: &Scenario, st: &mut RunState, now: f64) {
         if st.fired[k] || st.due[k].is_some() {
             continue;
         }
-        if let When::On(crate::schema::EventKind::PeakKineticEnergy, delay) = e.when {
-            if st.ke_peak_passed {
-                st.due[k] = Some(now + delay);
+        match e.when {
+            When::On(crate::schema::EventKind::PeakKineticEnergy, delay) => {
+                if st.ke_peak_passed {
+                    st.due[k] = Some(now + delay);
+                }
             }
+            // Switches after the time of the peak absolute base acceleration (known from the
+            // processed record up front).
+            When::On(crate::schema::EventKind::PeakBaseAcceleration, delay) => {
+                if let Some(q) = &st.quake {
+                    st.due[k] = Some(q.peak_time + delay);
+                }
+            }
+            When::Time(_) => {}
         }
     }
 }

@@ -142,6 +142,10 @@ pub struct Scenario {
     pub build: Build,
     pub run: Run,
     pub events: Vec<Event>,
+    /// `[trigger.earthquake]`, if any.
+    pub earthquake: Option<crate::quake::Earthquake>,
+    /// `[bonds]`, if any.
+    pub bonds: Option<talus_core::bonds::BondSpec>,
     pub monitor_auto: bool,
     pub monitor_points: Vec<(String, [f64; 3])>,
     pub output: Output,
@@ -401,16 +405,8 @@ fn validate(src: &Source, raw: RawScenario) -> R<Scenario> {
         return Err(v.err(&root.key("dimension"), format!("expected 2 or 3, got {dim}")));
     }
     let n = dim as usize;
-    if raw.bonds.is_some() {
-        return Err(v.err(&root.key("bonds"), "bonds (parallel and contact bonds) are not yet available in talus; this section is reserved").hint("remove [bonds] for an unbonded run"));
-    }
     if raw.joints.is_some() {
         return Err(v.err(&root.key("joints"), "smooth joints are not yet available in talus; this section is reserved").hint("remove [joints]"));
-    }
-    if raw.trigger.earthquake.is_some() {
-        return Err(v
-            .err(&root.key("trigger").key("earthquake"), "earthquake loading is not yet wired into scenarios (it comes with its own issue); this section is reserved")
-            .hint("remove [trigger.earthquake]; use `talus newmark` for a rigid-block estimate"));
     }
     let gravity = match &raw.gravity {
         Some(g) => v.vector(&root.key("gravity"), g, n)?,
@@ -666,13 +662,25 @@ fn validate(src: &Source, raw: RawScenario) -> R<Scenario> {
         return Err(v.err(&rp.key("safety"), "`safety` applies to the automatic timestep; remove it or `timestep`"));
     }
 
+    // Bonds.
+    let bonds = match &raw.bonds {
+        Some(b) => Some(bonds(&v, &root.key("bonds"), b, &materials, raw.build.seed.unwrap_or(1))?),
+        None => None,
+    };
+
+    // Earthquake.
+    let earthquake = match &raw.trigger.earthquake {
+        Some(q) => Some(earthquake(&v, &root.key("trigger").key("earthquake"), q, dim)?),
+        None => None,
+    };
+
     // Events.
     let mut events = Vec::new();
     for (k, e) in raw.trigger.events.iter().enumerate() {
         let p = root.key("trigger").key("events").idx(k);
         for (key, has) in [("bond_strength_factor", e.bond_strength_factor.is_some()), ("cohesion_factor", e.cohesion_factor.is_some())] {
             if has {
-                return Err(v.err(&p.key(key), format!("`{key}` needs bonds, which are not yet available in talus")));
+                return Err(v.err(&p.key(key), format!("`{key}` (strength loss of bonds) is not yet available in scenario triggers")));
             }
         }
         let when = match v.one_of(&p, &[("time", e.time.is_some()), ("on", e.on.is_some())], "event")? {
@@ -684,8 +692,8 @@ fn validate(src: &Source, raw: RawScenario) -> R<Scenario> {
             }
             _ => {
                 let kind = e.on.unwrap();
-                if kind == EventKind::PeakBaseAcceleration {
-                    return Err(v.err(&p.key("on"), "`peak_base_acceleration` needs earthquake loading, which is not yet wired into scenarios"));
+                if kind == EventKind::PeakBaseAcceleration && earthquake.is_none() {
+                    return Err(v.err(&p.key("on"), "`peak_base_acceleration` needs earthquake loading").hint("add [trigger.earthquake] with a record"));
                 }
                 When::On(kind, v.nonneg(&p.key("delay"), e.delay.unwrap_or(0.0))?)
             }
@@ -795,9 +803,204 @@ fn validate(src: &Source, raw: RawScenario) -> R<Scenario> {
         build,
         run,
         events,
+        earthquake,
+        bonds,
         monitor_auto: raw.monitors.auto.unwrap_or(true),
         monitor_points,
         output,
         raw,
     })
+}
+
+fn earthquake(v: &V, p: &KeyPath, q: &RawEarthquake, dim: u8) -> R<crate::quake::Earthquake> {
+    use crate::quake::{Earthquake, QuakeFile};
+    use talus_seismic::{Band, Butterworth, Component, Orientation, Padding, ProcessOptions, Unit};
+    let mut files = Vec::new();
+    if let Some(r) = &q.record {
+        for key in ["ew", "ns", "ud"] {
+            let has = match key {
+                "ew" => q.ew.is_some(),
+                "ns" => q.ns.is_some(),
+                _ => q.ud.is_some(),
+            };
+            if has {
+                return Err(v.err(&p.key(key), format!("give `record` (with `component`) or the component files `ew`/`ns`/`ud`, not both `record` and `{key}`")));
+            }
+        }
+        let c = match q.component.unwrap_or(RecordComponent::Ew) {
+            RecordComponent::Ew => Component::Ew,
+            RecordComponent::Ns => Component::Ns,
+            RecordComponent::Ud => Component::Ud,
+        };
+        files.push(QuakeFile { component: c, path: v.path(&p.key("record"), r)? });
+    } else {
+        if q.component.is_some() {
+            return Err(v.err(&p.key("component"), "`component` goes with `record`"));
+        }
+        for (key, c, f) in [("ew", Component::Ew, &q.ew), ("ns", Component::Ns, &q.ns), ("ud", Component::Ud, &q.ud)] {
+            if let Some(f) = f {
+                files.push(QuakeFile { component: c, path: v.path(&p.key(key), f)? });
+            }
+        }
+        if files.is_empty() {
+            return Err(v.err(p, "an earthquake needs a record: `record = \"file.AT2\"` (with `component`), or `ew`, `ns`, `ud` files"));
+        }
+    }
+    let opt = |key: &str, x: Option<f64>| -> R<Option<f64>> {
+        match x {
+            Some(x) => Ok(Some(v.positive(&p.key(key), x)?)),
+            None => Ok(None),
+        }
+    };
+    let dt = opt("dt", q.dt)?;
+    let resample_dt = opt("resample_dt", q.resample_dt)?;
+    let window = match q.window {
+        Some([a, b]) => {
+            if !(a.is_finite() && b.is_finite() && a >= 0.0 && a < b) {
+                return Err(v.err(&p.key("window"), format!("expected [t0, t1] with 0 ≤ t0 < t1 [s], got [{a}, {b}]")));
+            }
+            Some((a, b))
+        }
+        None => None,
+    };
+    let h = opt("target_pga", q.target_pga)?;
+    let vert = opt("target_pga_vertical", q.target_pga_vertical)?;
+    let angle = |key: &str, x: f64| -> R<f64> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(v.err(&p.key(key), format!("expected an azimuth in degrees, got {x}")))
+        }
+    };
+    let orientation = if dim == 2 {
+        if q.x_azimuth.is_some() {
+            return Err(v.err(&p.key("x_azimuth"), "`x_azimuth` is for 3D models; a 2D model uses `azimuth` (the direction of +x)"));
+        }
+        Orientation::Project2d { azimuth_deg: angle("azimuth", q.azimuth.unwrap_or(90.0))? }
+    } else {
+        if q.azimuth.is_some() {
+            return Err(v.err(&p.key("azimuth"), "`azimuth` is for 2D models; a 3D model uses `x_azimuth` (the azimuth of model +x)"));
+        }
+        Orientation::Rotate3d { x_azimuth_deg: angle("x_azimuth", q.x_azimuth.unwrap_or(90.0))? }
+    };
+    let filter = match q.band {
+        Some([lo, hi]) => {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi >= 0.0) || (lo > 0.0 && hi > 0.0 && lo >= hi) || (lo == 0.0 && hi == 0.0) {
+                return Err(v.err(&p.key("band"), format!("expected [low, high] [Hz] with 0 ≤ low < high (0 for an open edge), got [{lo}, {hi}]")));
+            }
+            let band = if lo == 0.0 {
+                Band::LowPass { fc: hi }
+            } else if hi == 0.0 {
+                Band::HighPass { fc: lo }
+            } else {
+                Band::BandPass { low: lo, high: hi }
+            };
+            let order = q.filter_order.unwrap_or(4);
+            if !(1..=8).contains(&order) {
+                return Err(v.err(&p.key("filter_order"), format!("expected a Butterworth order in 1..=8, got {order}")));
+            }
+            Some(Butterworth { band, order })
+        }
+        None => {
+            if q.filter_order.is_some() {
+                return Err(v.err(&p.key("filter_order"), "`filter_order` goes with `band`"));
+            }
+            None
+        }
+    };
+    if let Some(b) = q.baseline_order {
+        if b > 6 {
+            return Err(v.err(&p.key("baseline_order"), format!("expected a polynomial order in 0..=6, got {b}")));
+        }
+    }
+    let unit = q.unit.map(|u| match u {
+        RecordUnit::G => Unit::G,
+        RecordUnit::MPerS2 => Unit::MPerS2,
+        RecordUnit::CmPerS2 => Unit::CmPerS2,
+    });
+    let process = ProcessOptions {
+        resample_dt,
+        window,
+        target_pga: [h, h, vert],
+        orientation,
+        baseline_order: q.baseline_order,
+        filter,
+        // Keep the zero pads: the output grows and starts at rest.
+        filter_padding: Padding::ZeroKeep,
+    };
+    Ok(Earthquake {
+        files,
+        unit,
+        dt,
+        process,
+        start_time: v.nonneg(&p.key("start_time"), q.start_time.unwrap_or(0.0))?,
+        mode: q.mode.unwrap_or_default(),
+    })
+}
+
+fn bonds(v: &V, p: &KeyPath, b: &RawBonds, materials: &[Material], seed: u64) -> R<talus_core::bonds::BondSpec> {
+    use talus_core::bonds::{BondModel, BondRule, BondSpec, StrengthScatter};
+    use talus_core::contact::bond::{BondStiffness, ContactBondParams, ParallelBondParams, Pfc4ParallelBond};
+    if b.pair.is_empty() {
+        return Err(v.err(&p.key("pair"), "give at least one `[[bonds.pair]]`"));
+    }
+    let mut rules = Vec::new();
+    for (k, r) in b.pair.iter().enumerate() {
+        let pp = p.key("pair").idx(k);
+        let mats = match &r.materials {
+            None => None,
+            Some(ms) if ms.len() == 2 => Some((v.material(&pp.key("materials").idx(0), materials, &ms[0])?, v.material(&pp.key("materials").idx(1), materials, &ms[1])?)),
+            Some(ms) => return Err(v.err(&pp.key("materials"), format!("expected two material names, got {}", ms.len()))),
+        };
+        let need = |key: &str, x: Option<f64>| -> R<f64> {
+            match x {
+                Some(x) => v.positive(&pp.key(key), x),
+                None => Err(v.err(&pp, format!("missing `{key}`"))),
+            }
+        };
+        let forbid = |keys: &[(&str, bool)], why: &str| -> R<()> {
+            match keys.iter().find(|(_, has)| *has) {
+                Some((key, _)) => Err(v.err(&pp.key(key), format!("`{key}` {why}"))),
+                None => Ok(()),
+            }
+        };
+        let pfc4 = r.radius_factor.is_some() || r.n_strength.is_some() || r.s_strength.is_some();
+        let model = match r.model {
+            BondKind::Contact => {
+                forbid(&[("rmul", r.rmul.is_some()), ("emod", r.emod.is_some()), ("kratio", r.kratio.is_some()), ("kn", r.kn.is_some()), ("ks", r.ks.is_some()), ("ten", r.ten.is_some()), ("coh", r.coh.is_some()), ("fa", r.fa.is_some()), ("mcf", r.mcf.is_some()), ("radius_factor", r.radius_factor.is_some()), ("n_strength", r.n_strength.is_some()), ("s_strength", r.s_strength.is_some())], "is a parallel-bond parameter; a contact bond takes `tensile_force` and `shear_force`")?;
+                BondModel::Contact(ContactBondParams { tensile_force: need("tensile_force", r.tensile_force)?, shear_force: need("shear_force", r.shear_force)? })
+            }
+            BondKind::Parallel if pfc4 => {
+                forbid(&[("rmul", r.rmul.is_some()), ("emod", r.emod.is_some()), ("kratio", r.kratio.is_some()), ("ten", r.ten.is_some()), ("coh", r.coh.is_some()), ("fa", r.fa.is_some()), ("mcf", r.mcf.is_some()), ("tensile_force", r.tensile_force.is_some()), ("shear_force", r.shear_force.is_some())], "does not go with the PFC4 form (`radius_factor`, `kn`, `ks`, `n_strength`, `s_strength`)")?;
+                BondModel::Parallel(ParallelBondParams::from(Pfc4ParallelBond {
+                    radius_factor: need("radius_factor", r.radius_factor)?,
+                    kn: need("kn", r.kn)?,
+                    ks: need("ks", r.ks)?,
+                    n_strength: need("n_strength", r.n_strength)?,
+                    s_strength: need("s_strength", r.s_strength)?,
+                }))
+            }
+            BondKind::Parallel => {
+                forbid(&[("tensile_force", r.tensile_force.is_some()), ("shear_force", r.shear_force.is_some())], "is a contact-bond parameter")?;
+                let stiffness = match (r.emod, r.kratio, r.kn, r.ks) {
+                    (Some(e), Some(kr), None, None) => BondStiffness::Deformability { emod: v.positive(&pp.key("emod"), e)?, kratio: v.positive(&pp.key("kratio"), kr)? },
+                    (None, None, Some(kn), Some(ks)) => BondStiffness::PerArea { kn: v.positive(&pp.key("kn"), kn)?, ks: v.positive(&pp.key("ks"), ks)? },
+                    _ => return Err(v.err(&pp, "a parallel bond's stiffness: give `emod` + `kratio`, or `kn` + `ks` [Pa/m]")),
+                };
+                let pb = ParallelBondParams {
+                    rmul: v.positive(&pp.key("rmul"), r.rmul.unwrap_or(1.0))?,
+                    stiffness,
+                    ten: need("ten", r.ten)?,
+                    coh: need("coh", r.coh)?,
+                    fa: v.nonneg(&pp.key("fa"), r.fa.unwrap_or(0.0))?,
+                    mcf: v.nonneg(&pp.key("mcf"), r.mcf.unwrap_or(1.0))?,
+                };
+                pb.validate().map_err(|e| v.err(&pp, e))?;
+                BondModel::Parallel(pb)
+            }
+        };
+        let scatter = StrengthScatter { ten_sd: v.nonneg(&pp.key("ten_sd"), r.ten_sd.unwrap_or(0.0))?, coh_sd: v.nonneg(&pp.key("coh_sd"), r.coh_sd.unwrap_or(0.0))? };
+        rules.push(BondRule { materials: mats, groups: None, model, scatter });
+    }
+    Ok(BondSpec { rules, gap: v.nonneg(&p.key("gap"), b.gap.unwrap_or(0.0))?, seed: b.seed.unwrap_or(seed) })
 }

@@ -81,17 +81,15 @@ fn missing_or_misnamed_materials_are_refused() {
 
 #[test]
 fn reserved_sections_are_refused_with_the_reason() {
-    let e = err(&format!("{MINI}\n[bonds]\nmodel = \"linearpbond\"\n"));
+    let e = err(&format!("{MINI}\n[joints]\nmodel = \"smoothjoint\"\n"));
     assert!(e.message.contains("not yet available"), "{e}");
     assert!(e.line > 0);
-    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\n"));
-    assert!(e.message.contains("earthquake") && e.message.contains("not yet"), "{e}");
     let e = err(&mini_with("[terrain]", "[terrain]\nraster = \"dem.asc\""));
     assert!(e.message.contains("rasters are not yet supported"), "{e}");
     let e = err(&mini_with("seed = 3", "seed = 3\nmethod = \"deposition\""));
     assert!(e.message.contains("not yet available"), "{e}");
     let e = err(&format!("{MINI}\n[[trigger.events]]\ntime = 1.0\nbond_strength_factor = 0.5\n"));
-    assert!(e.message.contains("needs bonds"), "{e}");
+    assert!(e.message.contains("not yet available"), "{e}");
 }
 
 #[test]
@@ -131,6 +129,79 @@ fn events_are_validated_and_resolved() {
     assert_eq!(sc.events[0].pairs.as_ref().unwrap().len(), 1);
     let e = err(&format!("{MINI}\n[[trigger.events]]\non = \"peak_base_acceleration\"\nfriction = 0.2\n"));
     assert!(e.message.contains("needs earthquake loading"), "{e}");
+}
+
+#[test]
+fn earthquakes_are_validated_and_resolved() {
+    use talus_scenario::schema::QuakeMode;
+    use talus_seismic::{Band, Component, Orientation};
+    let q = "[trigger.earthquake]\nrecord = \"q.AT2\"\ncomponent = \"ew\"\nazimuth = 120.0\nwindow = [1.0, 9.0]\ntarget_pga = 2.5\nbaseline_order = 1\nband = [0.1, 20.0]\nstart_time = 0.5\nmode = \"base_acceleration\"\n";
+    let t = format!("{MINI}\n[[trigger.events]]\non = \"peak_base_acceleration\"\ndelay = 0.2\nfriction = 0.2\n\n{q}");
+    let sc = from_text("s.toml", t).unwrap();
+    let e = sc.earthquake.as_ref().unwrap();
+    assert_eq!(e.files.len(), 1);
+    assert_eq!(e.files[0].component, Component::Ew);
+    assert!(e.files[0].path.ends_with("q.AT2"));
+    assert_eq!(e.process.orientation, Orientation::Project2d { azimuth_deg: 120.0 });
+    assert_eq!(e.process.window, Some((1.0, 9.0)));
+    assert_eq!(e.process.target_pga, [Some(2.5), Some(2.5), None]);
+    assert_eq!(e.process.baseline_order, Some(1));
+    assert_eq!(e.process.filter.unwrap().band, Band::BandPass { low: 0.1, high: 20.0 });
+    assert_eq!(e.process.filter.unwrap().order, 4);
+    assert_eq!((e.start_time, e.mode), (0.5, QuakeMode::BaseAcceleration));
+    assert_eq!(sc.events.len(), 1);
+    // Refusals, located.
+    let e = err(&format!("{MINI}\n[trigger.earthquake]\nmode = \"walls\"\n"));
+    assert!(e.message.contains("needs a record"), "{e}");
+    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\new = \"e.AT2\"\n"));
+    assert!(e.message.contains("not both"), "{e}");
+    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nx_azimuth = 10.0\n"));
+    assert!(e.message.contains("3D models"), "{e}");
+    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nband = [5.0, 1.0]\n"));
+    assert!(e.message.contains("low < high") && e.line > 0, "{e}");
+    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nmode = \"shake\"\n"));
+    assert!(e.line > 0, "{e}");
+    // Three components and open band edges.
+    let sc = from_text("s.toml", format!("{MINI}\n[trigger.earthquake]\new = \"e.AT2\"\nns = \"n.AT2\"\nud = \"u.AT2\"\nband = [0.0, 10.0]\nunit = \"cm/s2\"\n")).unwrap();
+    let e = sc.earthquake.unwrap();
+    assert_eq!(e.files.iter().map(|f| f.component).collect::<Vec<_>>(), vec![Component::Ew, Component::Ns, Component::Ud]);
+    assert_eq!(e.process.filter.unwrap().band, Band::LowPass { fc: 10.0 });
+    assert_eq!(e.mode, QuakeMode::Walls);
+}
+
+#[test]
+fn bonds_are_validated_and_resolved() {
+    use talus_core::bonds::BondModel;
+    let t = format!("{MINI}\n[bonds]\ngap = 0.01\n[[bonds.pair]]\nmaterials = [\"rock\", \"rock\"]\nmodel = \"parallel\"\nemod = 1e7\nkratio = 1.5\nten = 1e5\ncoh = 1e5\nfa = 30.0\nten_sd = 1e4\n[[bonds.pair]]\nmodel = \"parallel\"\nradius_factor = 1.0\nkn = 1e8\nks = 5e7\nn_strength = 2e5\ns_strength = 3e5\n[[bonds.pair]]\nmaterials = [\"soft\", \"rock\"]\nmodel = \"contact\"\ntensile_force = 100.0\nshear_force = 200.0\n");
+    let sc = from_text("s.toml", t).unwrap();
+    let b = sc.bonds.as_ref().unwrap();
+    assert_eq!((b.gap, b.seed, b.rules.len()), (0.01, 3, 3));
+    let rock = sc.material_index("rock").unwrap();
+    assert_eq!(b.rules[0].materials, Some((rock, rock)));
+    assert_eq!(b.rules[0].scatter.ten_sd, 1e4);
+    match &b.rules[1].model {
+        // PFC4: constant shear strength → c̄ = τ̄_c, φ̄ = 0.
+        BondModel::Parallel(p) => assert_eq!((p.ten, p.coh, p.fa), (2e5, 3e5, 0.0)),
+        m => panic!("{m:?}"),
+    }
+    assert!(b.rules[1].materials.is_none());
+    assert!(matches!(b.rules[2].model, BondModel::Contact(c) if c.tensile_force == 100.0));
+    let e = err(&format!("{MINI}\n[bonds]\n[[bonds.pair]]\nmodel = \"contact\"\ntensile_force = 1.0\nshear_force = 1.0\nten = 5.0\n"));
+    assert!(e.message.contains("parallel-bond parameter") && e.line > 0, "{e}");
+    let e = err(&format!("{MINI}\n[bonds]\n[[bonds.pair]]\nmodel = \"parallel\"\nten = 1.0\ncoh = 1.0\n"));
+    assert!(e.message.contains("stiffness"), "{e}");
+}
+
+#[test]
+fn the_kobe_example_loads() {
+    let sc = talus_scenario::load(root().join("examples/2d/kobe-shaken-slope.toml")).unwrap();
+    let e = sc.earthquake.as_ref().unwrap();
+    assert!(e.files[0].path.is_file(), "{:?}", e.files[0].path);
+    assert_eq!(e.process.orientation, talus_seismic::Orientation::Project2d { azimuth_deg: 90.0 });
+    let (pm, _) = talus_scenario::quake::process(e).unwrap();
+    let pga = pm.channels[0].acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    // About 0.50 g before filtering; the band-pass changes it a little.
+    assert!((pga / 9.80665 - 0.50).abs() < 0.05, "{pga}");
 }
 
 #[test]

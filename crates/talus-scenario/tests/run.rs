@@ -161,3 +161,93 @@ fn check_ids(w: &World<D2>) {
     ids.dedup();
     assert_eq!(ids.len(), w.balls.len());
 }
+
+/// The Kobe example, cut to the strong part of the record and run for 1000 cycles (about 1.5 s): every
+/// terrain wall has moved by the ground displacement integrated from the processed record.
+#[test]
+fn kobe_example_moves_the_walls_by_the_ground_displacement() {
+    let ex = std::fs::read_to_string(root().join("examples/2d/kobe-shaken-slope.toml")).unwrap();
+    let rec = root().join("examples/data/kobe-1995-nishi-akashi-090.AT2");
+    let t = ex
+        .replace("\"../data/kobe-1995-nishi-akashi-090.AT2\"", &format!("{:?}", rec.display().to_string()))
+        .replace("window = [0.0, 25.0]", "window = [6.0, 12.0]")
+        .replace("band = [0.1, 25.0]", "")
+        .replace("filter_order = 4", "");
+    assert!(t.contains("window = [6.0, 12.0]"));
+    let p = write("kobe", &t, &[]);
+    let sc = load(&p).unwrap();
+    let out = scratch("kobe-out");
+    let o = run_scenario(&sc, &RunOptions { out: out.clone(), max_steps: Some(1000), build_max_steps: Some(3000), ..Default::default() }, &mut Quiet).unwrap();
+    assert!(o.interrupted);
+    assert!(out.join("earthquake.csv").is_file() && out.join("earthquake.png").is_file());
+    let (w, st) = talus_scenario::checkpoint::decode::<D2>(&std::fs::read(out.join("run.ckpt")).unwrap()).unwrap();
+    assert!(w.time > 1.2, "{}", w.time);
+    // Expected: the processed velocity, integrated exactly (it is linear between samples).
+    let (pm, _) = talus_scenario::quake::process(sc.earthquake.as_ref().unwrap()).unwrap();
+    let x = &pm.channels.iter().find(|c| c.axis == talus_seismic::Axis::X).unwrap().vel;
+    let k = (w.time / pm.dt).floor() as usize;
+    let tau = w.time - k as f64 * pm.dt;
+    let d_k: f64 = (0..k).map(|i| 0.5 * (x[i] + x[i + 1]) * pm.dt).sum();
+    let expect = d_k + x[k] * tau + 0.5 * (x[k + 1] - x[k]) / pm.dt * tau * tau;
+    assert!(expect.abs() > 1e-3, "the ground should have moved by now: {expect}");
+    eprintln!("t = {:.4} s: ground displacement {expect:.6e} m, wall {:.6e} m", w.time, w.walls[0].displacement.x);
+    for wall in &w.walls {
+        let d = wall.displacement;
+        assert!((d.x - expect).abs() < 1e-6 + 1e-6 * expect.abs(), "wall {} moved {} m, ground {} m", wall.name, d.x, expect);
+        assert!(d.y.abs() < 1e-12, "no vertical record, no vertical motion: {}", d.y);
+    }
+    // The peak (7.09 s of the record, 1.09 s after the window start) has passed: the residual
+    // friction is on.
+    assert!((st.quake.as_ref().unwrap().peak_time - 1.09).abs() < 0.011, "{:?}", st.quake.as_ref().map(|q| q.peak_time));
+    assert!(st.log.iter().any(|l| l.contains("residual base friction")), "{:?}", st.log);
+    let rock = sc.material_index("rock").unwrap();
+    let bed = sc.material_index("bed").unwrap();
+    assert_eq!(w.models.get(rock, bed).friction, 0.25);
+    assert!(w.balls.vel.iter().all(|v| v.norm().is_finite()));
+}
+
+/// Base-acceleration mode: walls stay put, every ball carries −m a_g(t).
+#[test]
+fn base_acceleration_mode_loads_the_balls_not_the_walls() {
+    let ex = std::fs::read_to_string(root().join("examples/2d/kobe-shaken-slope.toml")).unwrap();
+    let rec = root().join("examples/data/kobe-1995-nishi-akashi-090.AT2");
+    let t = ex
+        .replace("\"../data/kobe-1995-nishi-akashi-090.AT2\"", &format!("{:?}", rec.display().to_string()))
+        .replace("window = [0.0, 25.0]", "window = [6.0, 12.0]")
+        .replace("mode = \"walls\"", "mode = \"base_acceleration\"");
+    let p = write("kobe-base", &t, &[]);
+    let sc = load(&p).unwrap();
+    let out = scratch("kobe-base-out");
+    run_scenario(&sc, &RunOptions { out: out.clone(), max_steps: Some(200), build_max_steps: Some(2000), ..Default::default() }, &mut Quiet).unwrap();
+    let (w, st) = talus_scenario::checkpoint::decode::<D2>(&std::fs::read(out.join("run.ckpt")).unwrap()).unwrap();
+    assert!(w.walls.iter().all(|x| x.displacement.norm() == 0.0));
+    let q = st.quake.as_ref().unwrap();
+    // The force set before the last cycle, from the ground acceleration at its start.
+    let a = q.acceleration(w.time - w.dt);
+    assert!(a[0].abs() > 0.0);
+    for i in 0..w.balls.len() {
+        let f = w.balls.applied_force[i];
+        assert!((f.x + w.balls.mass[i] * a[0]).abs() <= 1e-9 * (w.balls.mass[i] * a[0]).abs().max(1.0), "{} vs {}", f.x, -w.balls.mass[i] * a[0]);
+        assert_eq!(f.y, 0.0);
+    }
+}
+
+/// Weak contact bonds on the mini slope: installed after settling, some break as the mass
+/// slides, and the summary reports the ratio and the counts.
+#[test]
+fn a_bonded_slope_breaks_bonds_and_reports_the_ratio() {
+    let t = format!("{MINI}\n[bonds]\n[[bonds.pair]]\nmodel = \"contact\"\ntensile_force = 4e4\nshear_force = 8e4\nten_sd = 12e3\ncoh_sd = 24e3\n");
+    let p = write("bonded", &t, &[]);
+    let sc = load(&p).unwrap();
+    let out = scratch("bonded-out");
+    let o = run_scenario(&sc, &RunOptions { out: out.clone(), max_steps: Some(1500), ..Default::default() }, &mut Quiet).unwrap();
+    let c = o.summary.bonds.expect("bond counts");
+    assert!(c.initial > 50, "{c:?}");
+    assert!(c.broken_tension + c.broken_shear > 0, "{c:?}");
+    assert_eq!(c.intact + c.broken_tension + c.broken_shear, c.initial, "{c:?}");
+    let r = o.summary.bond_breakage_ratio.unwrap();
+    assert!((r - (c.broken_tension + c.broken_shear) as f64 / c.initial as f64).abs() < 1e-12 && r > 0.0 && r < 1.0, "{r} {c:?}");
+    eprintln!("bonds after 1500 cycles: {c:?}, ratio {r:.3}");
+    let (w, _) = talus_scenario::checkpoint::decode::<D2>(&std::fs::read(out.join("run.ckpt")).unwrap()).unwrap();
+    assert!(w.models.iter().all(|m| m.lin_mode == talus_core::LinMode::Incremental));
+}
