@@ -79,7 +79,12 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     // The peers do not measure unbalanced forces; neither does the timed loop.
     w.track_ratios = false;
     for k in 0..records.pos.len() {
-        w.balls.add(DVec3::from_array(records.pos[k]), records.radius[k], 2500.0, 0);
+        w.balls.add(
+            DVec3::from_array(records.pos[k]),
+            records.radius[k],
+            2500.0,
+            0,
+        );
         if let Some(v) = &records.vel {
             w.balls.vel[k] = DVec3::from_array(v[k]);
         }

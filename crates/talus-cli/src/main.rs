@@ -2,8 +2,8 @@
 
 mod cmd_bench;
 mod cmd_bench_bonded;
-mod cmd_lab;
 mod cmd_check;
+mod cmd_lab;
 mod cmd_newmark;
 mod cmd_resume;
 mod cmd_run;

@@ -197,10 +197,13 @@ pub(crate) fn pair_pass<D: Dim>(
             (watch, breaks)
         })
         // Order-preserving reduction: break events come out in ball order.
-        .reduce(|| (OverlapWatch::default(), Vec::new()), |(wa, mut ea), (wb, eb)| {
-            ea.extend(eb);
-            (worse(wa, wb), ea)
-        });
+        .reduce(
+            || (OverlapWatch::default(), Vec::new()),
+            |(wa, mut ea), (wb, eb)| {
+                ea.extend(eb);
+                (worse(wa, wb), ea)
+            },
+        );
     balls.force = force;
     balls.moment = moment;
     balls.force_mag = fmag;

@@ -286,7 +286,14 @@ impl<D: Dim> World<D> {
             magnitudes: self.track_ratios,
             overlap_limit: self.max_overlap_ratio,
         };
-        let (w1, breaks) = pair_pass(&mut self.balls, &mut self.contacts, &mut self.bonds.bonds, &params, &mut self.pair_energy, &mut self.xr);
+        let (w1, breaks) = pair_pass(
+            &mut self.balls,
+            &mut self.contacts,
+            &mut self.bonds.bonds,
+            &params,
+            &mut self.pair_energy,
+            &mut self.xr,
+        );
         if !breaks.is_empty() {
             self.bonds.record(&breaks, self.time);
         }

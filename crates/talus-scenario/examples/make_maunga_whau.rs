@@ -38,7 +38,20 @@ fn main() {
         }
     }
     let [x0, y0] = r.cell_centre(PATCH_COL, PATCH_ROW);
-    let patch = Raster { ncols: PATCH_NC, nrows: PATCH_NR, x0, y0, cellsize: r.cellsize, values, nodata: None };
-    write_stl_binary(out.join("maunga-whau-source-top.stl"), &patch.to_trimesh()).expect("write source top");
-    println!("wrote {} and the source top ({} triangles)", out.join("maunga-whau-10m.stl").display(), patch.to_trimesh().triangles.len());
+    let patch = Raster {
+        ncols: PATCH_NC,
+        nrows: PATCH_NR,
+        x0,
+        y0,
+        cellsize: r.cellsize,
+        values,
+        nodata: None,
+    };
+    write_stl_binary(out.join("maunga-whau-source-top.stl"), &patch.to_trimesh())
+        .expect("write source top");
+    println!(
+        "wrote {} and the source top ({} triangles)",
+        out.join("maunga-whau-10m.stl").display(),
+        patch.to_trimesh().triangles.len()
+    );
 }

@@ -67,11 +67,17 @@ pub fn build_key(sc: &Scenario) -> String {
     fnv(&mut h, parts.to_string().as_bytes());
     let mut files: Vec<&Path> = Vec::new();
     match &sc.terrain {
-        TerrainSpec::Csv(p) | TerrainSpec::Dxf(p, _) | TerrainSpec::Stl(p) | TerrainSpec::Obj(p) => files.push(p),
+        TerrainSpec::Csv(p)
+        | TerrainSpec::Dxf(p, _)
+        | TerrainSpec::Stl(p)
+        | TerrainSpec::Obj(p) => files.push(p),
         TerrainSpec::Points(_) => {}
     }
     match &sc.source {
-        SourceSpec::PolygonCsv(p) | SourceSpec::Mesh(p) | SourceSpec::Balls(p) | SourceSpec::Checkpoint(p) => files.push(p),
+        SourceSpec::PolygonCsv(p)
+        | SourceSpec::Mesh(p)
+        | SourceSpec::Balls(p)
+        | SourceSpec::Checkpoint(p) => files.push(p),
         SourceSpec::Between(t, b) => {
             files.push(t);
             if let Some(b) = b {
@@ -93,11 +99,17 @@ fn v3<D: Dim>(a: [f64; 3]) -> D::Vector {
 fn mesh_wall<D: Dim>(name: &str, m: &talus_io::TriMesh, material: u16) -> Result<Wall<D>> {
     let verts = m.vertices.iter().map(|&p| v3::<D>(p)).collect();
     let facets = m.triangles.iter().map(|t| D::facet_from(t)).collect();
-    let fm = FacetMesh::<D>::new(verts, facets).map_err(|e| Error::Io(format!("wall `{name}`: {e}")))?;
+    let fm =
+        FacetMesh::<D>::new(verts, facets).map_err(|e| Error::Io(format!("wall `{name}`: {e}")))?;
     Ok(Wall::mesh(name, fm, material))
 }
 
-fn polyline_wall<D: Dim>(name: &str, pts: &[[f64; 2]], closed: bool, material: u16) -> Result<Wall<D>> {
+fn polyline_wall<D: Dim>(
+    name: &str,
+    pts: &[[f64; 2]],
+    closed: bool,
+    material: u16,
+) -> Result<Wall<D>> {
     let p: Vec<D::Vector> = pts.iter().map(|q| v3::<D>([q[0], q[1], 0.0])).collect();
     Wall::polyline(name, &p, closed, material).map_err(|e| Error::Io(format!("wall `{name}`: {e}")))
 }
@@ -108,9 +120,24 @@ pub fn terrain_walls<D: Dim>(sc: &Scenario, t: &Terrain) -> Result<Vec<Wall<D>>>
         Terrain::Lines(lines) => lines
             .iter()
             .enumerate()
-            .map(|(k, l)| polyline_wall::<D>(&if lines.len() == 1 { "terrain".to_string() } else { format!("terrain-{k}") }, l, false, sc.terrain_material))
+            .map(|(k, l)| {
+                polyline_wall::<D>(
+                    &if lines.len() == 1 {
+                        "terrain".to_string()
+                    } else {
+                        format!("terrain-{k}")
+                    },
+                    l,
+                    false,
+                    sc.terrain_material,
+                )
+            })
             .collect(),
-        Terrain::Mesh(m) => Ok(vec![mesh_wall::<D>("terrain", &m.mesh, sc.terrain_material)?]),
+        Terrain::Mesh(m) => Ok(vec![mesh_wall::<D>(
+            "terrain",
+            &m.mesh,
+            sc.terrain_material,
+        )?]),
     }
 }
 
@@ -119,10 +146,22 @@ fn containment_walls<D: Dim>(sc: &Scenario, body: &Body) -> Result<Vec<Wall<D>>>
     Ok(match body {
         Body::Polygon(p) => vec![polyline_wall::<D>(CONTAINMENT, p, true, m)?],
         Body::Closed(mi) => vec![mesh_wall::<D>(CONTAINMENT, &mi.mesh, m)?],
-        Body::Between { top, bottom, skirt, bottom_is_terrain } => {
-            let mut w = vec![mesh_wall::<D>(&format!("{CONTAINMENT}-top"), &top.mesh, m)?, mesh_wall::<D>(&format!("{CONTAINMENT}-sides"), &skirt.mesh, m)?];
+        Body::Between {
+            top,
+            bottom,
+            skirt,
+            bottom_is_terrain,
+        } => {
+            let mut w = vec![
+                mesh_wall::<D>(&format!("{CONTAINMENT}-top"), &top.mesh, m)?,
+                mesh_wall::<D>(&format!("{CONTAINMENT}-sides"), &skirt.mesh, m)?,
+            ];
             if !bottom_is_terrain {
-                w.push(mesh_wall::<D>(&format!("{CONTAINMENT}-bottom"), &bottom.mesh, m)?);
+                w.push(mesh_wall::<D>(
+                    &format!("{CONTAINMENT}-bottom"),
+                    &bottom.mesh,
+                    m,
+                )?);
             }
             w
         }
@@ -137,9 +176,16 @@ fn find_cached(out: &Path, key: &str) -> Option<PathBuf> {
         return Some(own);
     }
     let parent = out.parent()?;
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(parent).ok()?.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.is_dir()).collect();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(parent)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
     dirs.sort();
-    dirs.into_iter().map(|d| d.join(&name)).find(|p| p.is_file())
+    dirs.into_iter()
+        .map(|d| d.join(&name))
+        .find(|p| p.is_file())
 }
 
 fn new_world<D: Dim>(sc: &Scenario) -> World<D> {
@@ -147,7 +193,9 @@ fn new_world<D: Dim>(sc: &Scenario) -> World<D> {
     w.gravity = v3::<D>(sc.gravity);
     // Expansion and settling always use the automatic timestep; a fixed run timestep is
     // checked against the critical one after the build.
-    w.timestep = Timestep::Auto { safety: sc.run.safety };
+    w.timestep = Timestep::Auto {
+        safety: sc.run.safety,
+    };
     w.reorder_interval = 10;
     w
 }
@@ -182,13 +230,31 @@ pub fn mean_overlap<D: Dim>(w: &World<D>) -> f64 {
 }
 
 /// Fills and settles (steps 1–2), or reuses the cached settled state.
-pub fn settle_or_reuse<D: Dim>(sc: &Scenario, inp: &Inputs, out: &Path, opt: BuildOptions, obs: &mut dyn Observer) -> Result<(World<D>, BuildReport)> {
+pub fn settle_or_reuse<D: Dim>(
+    sc: &Scenario,
+    inp: &Inputs,
+    out: &Path,
+    opt: BuildOptions,
+    obs: &mut dyn Observer,
+) -> Result<(World<D>, BuildReport)> {
     let key = build_key(sc);
     if sc.build.cache && opt.max_steps.is_none() {
         if let Some(p) = find_cached(out, &key) {
-            let bytes = std::fs::read(&p).map_err(|e| Error::Io(format!("{}: {e}", p.display())))?;
-            if let (Ok(w), Ok(rep)) = (World::<D>::from_checkpoint(&bytes), std::fs::read(p.with_extension("json")).map_err(|e| e.to_string()).and_then(|b| serde_json::from_slice::<BuildReport>(&b).map_err(|e| e.to_string()))) {
-                obs.info(&format!("build: reusing the settled state {} ({} balls)", p.display(), w.balls.len()));
+            let bytes =
+                std::fs::read(&p).map_err(|e| Error::Io(format!("{}: {e}", p.display())))?;
+            if let (Ok(w), Ok(rep)) = (
+                World::<D>::from_checkpoint(&bytes),
+                std::fs::read(p.with_extension("json"))
+                    .map_err(|e| e.to_string())
+                    .and_then(|b| {
+                        serde_json::from_slice::<BuildReport>(&b).map_err(|e| e.to_string())
+                    }),
+            ) {
+                obs.info(&format!(
+                    "build: reusing the settled state {} ({} balls)",
+                    p.display(),
+                    w.balls.len()
+                ));
                 let mut rep = rep;
                 rep.reused = Some(p.display().to_string());
                 return Ok((w, rep));
@@ -198,8 +264,13 @@ pub fn settle_or_reuse<D: Dim>(sc: &Scenario, inp: &Inputs, out: &Path, opt: Bui
     }
     let mut w = new_world::<D>(sc);
     w.walls.extend(terrain_walls::<D>(sc, &inp.terrain)?);
-    let density = sc.materials[sc.source_material as usize].density.expect("validated: source material has a density");
-    let mut rep = BuildReport { key: key.clone(), ..Default::default() };
+    let density = sc.materials[sc.source_material as usize]
+        .density
+        .expect("validated: source material has a density");
+    let mut rep = BuildReport {
+        key: key.clone(),
+        ..Default::default()
+    };
     let mut budget = opt.max_steps.unwrap_or(u64::MAX);
     let dim = sc.dimension;
     if let Some(body) = &inp.body {
@@ -208,21 +279,34 @@ pub fn settle_or_reuse<D: Dim>(sc: &Scenario, inp: &Inputs, out: &Path, opt: Bui
         let mut rng = Rng::new(sc.build.seed);
         let vol = body.volume();
         rep.body_volume = vol;
-        let radii = fill::sample_radii(&sc.build, dim, vol, &mut rng).map_err(|e| Error::Scenario(ScenarioError::new(&sc.file, e)))?;
+        let radii = fill::sample_radii(&sc.build, dim, vol, &mut rng)
+            .map_err(|e| Error::Scenario(ScenarioError::new(&sc.file, e)))?;
         const SCALE: f64 = 0.6;
         let placed = fill::place(body, dim, &radii, SCALE, &mut rng);
         rep.skipped = placed.skipped;
         if placed.pos.is_empty() {
             let src = Source::new(&sc.file, sc.text.clone());
-            return Err(src.error(&KeyPath::root().key("build").key("radius"), "no ball fits in the source body: the radius range is too large for it").into());
+            return Err(src
+                .error(
+                    &KeyPath::root().key("build").key("radius"),
+                    "no ball fits in the source body: the radius range is too large for it",
+                )
+                .into());
         }
         for (p, &r) in placed.pos.iter().zip(&placed.radius) {
             let i = w.balls.len();
-            w.balls.add(v3::<D>(*p), SCALE * r, density, sc.source_material);
+            w.balls
+                .add(v3::<D>(*p), SCALE * r, density, sc.source_material);
             w.balls.group[i] = sc.source_group;
         }
         w.set_local_damping(sc.build.settle_damping);
-        obs.info(&format!("build: placed {} balls ({} left out) in a body of {:.4e} m{}; expanding", placed.pos.len(), placed.skipped, vol, if dim == 2 { "² (per m)" } else { "³" }));
+        obs.info(&format!(
+            "build: placed {} balls ({} left out) in a body of {:.4e} m{}; expanding",
+            placed.pos.len(),
+            placed.skipped,
+            vol,
+            if dim == 2 { "² (per m)" } else { "³" }
+        ));
         // Radius expansion without gravity or friction (a dense packing), calming often.
         let saved_models = w.models.clone();
         let saved_g = w.gravity;
@@ -235,21 +319,22 @@ pub fn settle_or_reuse<D: Dim>(sc: &Scenario, inp: &Inputs, out: &Path, opt: Bui
         // of the radius, so that deleting the containment releases no stored elastic energy
         // beyond what gravity puts in. The porosity reached is reported.
         const RELIEVED: f64 = 1e-4;
-        let cycle = |w: &mut World<D>, n: u64, budget: &mut u64, rep: &mut BuildReport| -> Result<bool> {
-            for c in 0..n {
-                if *budget == 0 {
-                    rep.truncated = true;
-                    return Ok(false);
+        let cycle =
+            |w: &mut World<D>, n: u64, budget: &mut u64, rep: &mut BuildReport| -> Result<bool> {
+                for c in 0..n {
+                    if *budget == 0 {
+                        rep.truncated = true;
+                        return Ok(false);
+                    }
+                    w.step()?;
+                    *budget -= 1;
+                    rep.settle_steps += 1;
+                    if c + 1 == n {
+                        w.calm();
+                    }
                 }
-                w.step()?;
-                *budget -= 1;
-                rep.settle_steps += 1;
-                if c + 1 == n {
-                    w.calm();
-                }
-            }
-            Ok(true)
-        };
+                Ok(true)
+            };
         let mut factor = SCALE;
         for s in 1..=STAGES {
             factor = SCALE + (1.0 - SCALE) * s as f64 / STAGES as f64;
@@ -280,14 +365,27 @@ pub fn settle_or_reuse<D: Dim>(sc: &Scenario, inp: &Inputs, out: &Path, opt: Bui
         w.calm();
         w.models = saved_models;
         w.gravity = saved_g;
-        let solid: f64 = w.balls.radius.iter().map(|&r| fill::ball_volume(dim, r)).sum();
+        let solid: f64 = w
+            .balls
+            .radius
+            .iter()
+            .map(|&r| fill::ball_volume(dim, r))
+            .sum();
         rep.porosity = 1.0 - solid / vol;
     } else if let Some(b) = &inp.balls {
         for i in 0..b.pos.len() {
             if !(b.radius[i] > 0.0 && b.radius[i].is_finite()) {
-                return Err(Error::Scenario(ScenarioError::new(&sc.file, format!("ball {} of the source has radius {}; radii must be positive", i + 1, b.radius[i]))));
+                return Err(Error::Scenario(ScenarioError::new(
+                    &sc.file,
+                    format!(
+                        "ball {} of the source has radius {}; radii must be positive",
+                        i + 1,
+                        b.radius[i]
+                    ),
+                )));
             }
-            w.balls.add(v3::<D>(b.pos[i]), b.radius[i], density, sc.source_material);
+            w.balls
+                .add(v3::<D>(b.pos[i]), b.radius[i], density, sc.source_material);
             w.balls.group[i] = sc.source_group;
             w.balls.vel[i] = v3::<D>(b.vel[i]);
             w.balls.spin[i] = <D::Ang as Vector>::from3(b.spin[i]);
@@ -323,7 +421,10 @@ pub fn settle_or_reuse<D: Dim>(sc: &Scenario, inp: &Inputs, out: &Path, opt: Bui
         std::fs::create_dir_all(out).map_err(|e| Error::Io(format!("{}: {e}", out.display())))?;
         let p = out.join(format!("settled-{key}.ckpt"));
         talus_io::write_atomic(&p, &w.to_checkpoint())?;
-        talus_io::write_atomic(p.with_extension("json"), serde_json::to_string_pretty(&rep).unwrap().as_bytes())?;
+        talus_io::write_atomic(
+            p.with_extension("json"),
+            serde_json::to_string_pretty(&rep).unwrap().as_bytes(),
+        )?;
         obs.info(&format!("build: settled state saved to {}", p.display()));
     }
     Ok((w, rep))
@@ -340,12 +441,21 @@ pub fn finish<D: Dim>(sc: &Scenario, w: &mut World<D>) -> Result<()> {
         // incremental normal law (so bonding locks in no force jump), then calm and reset.
         w.invalidate();
         w.prime_now()?;
-        let n = w.install_bonds(spec).map_err(|e| Error::Io(format!("installing bonds: {e}")))?;
+        let n = w
+            .install_bonds(spec)
+            .map_err(|e| Error::Io(format!("installing bonds: {e}")))?;
         if n == 0 {
             let src = Source::new(&sc.file, sc.text.clone());
-            return Err(src.error(&KeyPath::root().key("bonds"), "no pair of balls matched a bond rule within the installation gap").into());
+            return Err(src
+                .error(
+                    &KeyPath::root().key("bonds"),
+                    "no pair of balls matched a bond rule within the installation gap",
+                )
+                .into());
         }
-        w.models.iter_mut().for_each(|m| m.lin_mode = talus_core::LinMode::Incremental);
+        w.models
+            .iter_mut()
+            .for_each(|m| m.lin_mode = talus_core::LinMode::Incremental);
     }
     w.calm();
     w.reset_displacements();
@@ -354,7 +464,9 @@ pub fn finish<D: Dim>(sc: &Scenario, w: &mut World<D>) -> Result<()> {
     w.set_local_damping(sc.run.local_damping);
     w.timestep = match sc.run.timestep {
         Some(dt) => Timestep::Fixed(dt),
-        None => Timestep::Auto { safety: sc.run.safety },
+        None => Timestep::Auto {
+            safety: sc.run.safety,
+        },
     };
     w.invalidate();
     w.prime_now()?;

@@ -62,7 +62,14 @@ fn top_bins<D: Dim>(w: &World<D>, dir: [f64; 2]) -> (BTreeMap<(i64, i64), f64>, 
     let mut bins = BTreeMap::new();
     for i in 0..b.len() {
         let p = b.pos[i].to3();
-        let k = ((along(p, dir, three) / width).floor() as i64, if three { (across(p, dir, three) / width).floor() as i64 } else { 0 });
+        let k = (
+            (along(p, dir, three) / width).floor() as i64,
+            if three {
+                (across(p, dir, three) / width).floor() as i64
+            } else {
+                0
+            },
+        );
         let e = bins.entry(k).or_insert(f64::NEG_INFINITY);
         *e = f64::max(*e, p[up] + b.radius[i]);
     }
@@ -109,7 +116,11 @@ pub fn measure<D: Dim>(w: &World<D>, terrain: &Terrain, dir: [f64; 2]) -> Deposi
         length_m: length,
         width_m: width,
         max_thickness_m: max_t,
-        plan_area_m2: if three { bins.len() as f64 * area } else { length },
+        plan_area_m2: if three {
+            bins.len() as f64 * area
+        } else {
+            length
+        },
         volume_m3: vol,
     }
 }
@@ -117,7 +128,12 @@ pub fn measure<D: Dim>(w: &World<D>, terrain: &Terrain, dir: [f64; 2]) -> Deposi
 /// Top-surface profile along the sliding direction: (x in 2D, or distance along the
 /// direction in 3D, top elevation), over the balls within `half_width` of the section line
 /// through `through` (3D).
-pub fn surface_profile<D: Dim>(w: &World<D>, dir: [f64; 2], through: [f64; 3], half_width: f64) -> Vec<(f64, f64)> {
+pub fn surface_profile<D: Dim>(
+    w: &World<D>,
+    dir: [f64; 2],
+    through: [f64; 3],
+    half_width: f64,
+) -> Vec<(f64, f64)> {
     let b = &w.balls;
     let three = D::N == 3;
     let up = D::N - 1;
@@ -130,7 +146,9 @@ pub fn surface_profile<D: Dim>(w: &World<D>, dir: [f64; 2], through: [f64; 3], h
             continue;
         }
         let x = if three { along(p, dir, three) } else { p[0] };
-        let e = bins.entry((x / width).floor() as i64).or_insert(f64::NEG_INFINITY);
+        let e = bins
+            .entry((x / width).floor() as i64)
+            .or_insert(f64::NEG_INFINITY);
         *e = e.max(p[up] + b.radius[i]);
     }
     // Gaps between occupied bins break the line (NaN points).
@@ -147,12 +165,24 @@ pub fn surface_profile<D: Dim>(w: &World<D>, dir: [f64; 2], through: [f64; 3], h
 }
 
 /// Terrain profile on the same axis as [`surface_profile`], sampled at `n` points over [lo, hi].
-pub fn terrain_profile(terrain: &Terrain, dir: [f64; 2], through: [f64; 3], lo: f64, hi: f64, n: usize, three: bool) -> Vec<(f64, f64)> {
+pub fn terrain_profile(
+    terrain: &Terrain,
+    dir: [f64; 2],
+    through: [f64; 3],
+    lo: f64,
+    hi: f64,
+    n: usize,
+    three: bool,
+) -> Vec<(f64, f64)> {
     let t0 = across(through, dir, three);
     (0..n)
         .filter_map(|k| {
             let s = lo + (hi - lo) * k as f64 / (n - 1).max(1) as f64;
-            let (x, y) = if three { (s * dir[0] - t0 * dir[1], s * dir[1] + t0 * dir[0]) } else { (s, 0.0) };
+            let (x, y) = if three {
+                (s * dir[0] - t0 * dir[1], s * dir[1] + t0 * dir[0])
+            } else {
+                (s, 0.0)
+            };
             terrain.height(x, y).map(|h| (s, h))
         })
         .collect()

@@ -41,17 +41,37 @@ fn coordination(dim: u8) -> f64 {
 fn ball_dt(sc: &Scenario, m: u16, r: f64, rho: f64) -> f64 {
     let dim = sc.dimension;
     let model = sc.table.get(m, m);
-    let (kn, ks) = if dim == 2 { tangent_stiffness::<D2>(model, r, r, 0.01 * r) } else { tangent_stiffness::<D3>(model, r, r, 0.01 * r) };
+    let (kn, ks) = if dim == 2 {
+        tangent_stiffness::<D2>(model, r, r, 0.01 * r)
+    } else {
+        tangent_stiffness::<D3>(model, r, r, 0.01 * r)
+    };
     let mass = rho * fill::ball_volume(dim, r);
     let inertia = if dim == 2 { 0.5 } else { 0.4 } * mass * r * r;
     let beta = |c: DashpotCoefficients, normal: bool, k: f64| match c {
         DashpotCoefficients::None => 0.0,
-        DashpotCoefficients::Ratio { normal: n, shear: s } => if normal { n } else { s },
-        DashpotCoefficients::Absolute { normal: n, shear: s } => (if normal { n } else { s }) / (2.0 * (0.5 * mass * k).sqrt()).max(1e-300),
+        DashpotCoefficients::Ratio {
+            normal: n,
+            shear: s,
+        } => {
+            if normal {
+                n
+            } else {
+                s
+            }
+        }
+        DashpotCoefficients::Absolute {
+            normal: n,
+            shear: s,
+        } => (if normal { n } else { s }) / (2.0 * (0.5 * mass * k).sqrt()).max(1e-300),
     };
     let eff = |k: f64, b: f64| k / ((1.0 + b * b).sqrt() - b).powi(2);
     let kne = eff(kn, beta(model.dashpot.coefficients, true, kn));
-    let kse = if ks > 0.0 { eff(ks, beta(model.dashpot.coefficients, false, ks)) } else { 0.0 };
+    let kse = if ks > 0.0 {
+        eff(ks, beta(model.dashpot.coefficients, false, ks))
+    } else {
+        0.0
+    };
     let z = coordination(dim);
     let kt = 0.5 * z * (kne + kse);
     let kr = z * kse * r * r * if dim == 2 { 1.0 } else { 2.0 / 3.0 };
@@ -89,8 +109,14 @@ pub fn derive(sc: &Scenario, inp: &Inputs) -> Result<Derived, ScenarioError> {
     // Per ball: the struct-of-arrays state (≈ 190 B in 2D, 300 B in 3D), Verlet pairs with
     // history (≈ 1.5 z/2 pairs × 100/150 B), wall contacts and output buffers (≈ 200 B);
     // per facet ≈ 120 B with its grid cells; doubled for the checkpoint copy in memory.
-    let per_ball = if dim == 2 { 190.0 + 3.0 * 100.0 + 200.0 } else { 300.0 + 4.5 * 150.0 + 200.0 };
-    let memory_bytes = (2.0 * (ball_count as f64 * per_ball + terrain_facets as f64 * 120.0)) as u64 + 16 * 1024 * 1024;
+    let per_ball = if dim == 2 {
+        190.0 + 3.0 * 100.0 + 200.0
+    } else {
+        300.0 + 4.5 * 150.0 + 200.0
+    };
+    let memory_bytes = (2.0 * (ball_count as f64 * per_ball + terrain_facets as f64 * 120.0))
+        as u64
+        + 16 * 1024 * 1024;
     let (timestep_s, fixed) = match sc.run.timestep {
         Some(dt) => (dt, true),
         None => (sc.run.safety * crit, false),
@@ -101,5 +127,13 @@ pub fn derive(sc: &Scenario, inp: &Inputs) -> Result<Derived, ScenarioError> {
             .error(&KeyPath::root().key("run").key("timestep"), format!("the timestep {timestep_s:.4e} s exceeds the estimated critical timestep {crit:.4e} s (smallest ball r = {rmin} m with {} contacts); the run would be unstable", coordination(dim)))
             .hint(format!("use at most {:.3e} s, or remove `timestep` for the automatic one", 0.8 * crit)));
     }
-    Ok(Derived { critical_timestep_s: crit, timestep_s, timestep_is_fixed: fixed, body_volume, ball_count, memory_bytes, terrain_facets })
+    Ok(Derived {
+        critical_timestep_s: crit,
+        timestep_s,
+        timestep_is_fixed: fixed,
+        body_volume,
+        ball_count,
+        memory_bytes,
+        terrain_facets,
+    })
 }

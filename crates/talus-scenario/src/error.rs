@@ -23,7 +23,14 @@ pub struct ScenarioError {
 impl ScenarioError {
     /// An error with no location inside the file.
     pub fn new(file: impl AsRef<Path>, message: impl Into<String>) -> Self {
-        ScenarioError { file: file.as_ref().to_path_buf(), line: 0, col: 0, message: message.into(), hint: None, snippet: None }
+        ScenarioError {
+            file: file.as_ref().to_path_buf(),
+            line: 0,
+            col: 0,
+            message: message.into(),
+            hint: None,
+            snippet: None,
+        }
     }
     /// Adds a suggestion.
     pub fn hint(mut self, h: impl Into<String>) -> Self {
@@ -38,7 +45,11 @@ impl ScenarioError {
         let line_start = before.rfind('\n').map_or(0, |k| k + 1);
         self.col = text[line_start..pos].chars().count() + 1;
         let line_end = text[pos..].find('\n').map_or(text.len(), |k| pos + k);
-        self.snippet = Some(text[line_start..line_end].trim_end_matches('\r').to_string());
+        self.snippet = Some(
+            text[line_start..line_end]
+                .trim_end_matches('\r')
+                .to_string(),
+        );
         self
     }
 }
@@ -52,7 +63,15 @@ impl fmt::Display for ScenarioError {
         write!(f, ": {}", self.message)?;
         if let Some(s) = &self.snippet {
             let w = self.line.to_string().len();
-            write!(f, "\n {:w$} |\n {} | {}\n {:w$} | {}^", "", self.line, s, "", " ".repeat(self.col.saturating_sub(1)))?;
+            write!(
+                f,
+                "\n {:w$} |\n {} | {}\n {:w$} | {}^",
+                "",
+                self.line,
+                s,
+                "",
+                " ".repeat(self.col.saturating_sub(1))
+            )?;
         }
         if let Some(h) = &self.hint {
             write!(f, "\n  = help: {h}")?;
@@ -105,7 +124,9 @@ mod tests {
     #[test]
     fn position_and_display() {
         let text = "a = 1\nbb = 2\n";
-        let e = ScenarioError::new("s.toml", "bad").at(text, 7).hint("try x");
+        let e = ScenarioError::new("s.toml", "bad")
+            .at(text, 7)
+            .hint("try x");
         assert_eq!((e.line, e.col), (2, 2));
         let s = e.to_string();
         assert!(s.starts_with("s.toml:2:2: bad"), "{s}");
@@ -114,7 +135,10 @@ mod tests {
 
     #[test]
     fn nearest_key() {
-        assert_eq!(nearest("densty", ["density", "description"]), Some("density"));
+        assert_eq!(
+            nearest("densty", ["density", "description"]),
+            Some("density")
+        );
         assert_eq!(nearest("zzzzzz", ["density", "description"]), None);
     }
 }

@@ -72,7 +72,12 @@ fn draw(b: &Build, dim: u8, rng: &mut Rng) -> f64 {
 }
 
 /// Radii whose solid volume reaches (1 − porosity) × the body volume, largest first.
-pub fn sample_radii(b: &Build, dim: u8, body_volume: f64, rng: &mut Rng) -> Result<Vec<f64>, String> {
+pub fn sample_radii(
+    b: &Build,
+    dim: u8,
+    body_volume: f64,
+    rng: &mut Rng,
+) -> Result<Vec<f64>, String> {
     let target = (1.0 - b.porosity) * body_volume;
     let mut out = Vec::new();
     let mut acc = 0.0;
@@ -81,7 +86,10 @@ pub fn sample_radii(b: &Build, dim: u8, body_volume: f64, rng: &mut Rng) -> Resu
         acc += ball_volume(dim, r);
         out.push(r);
         if out.len() > 20_000_000 {
-            return Err(format!("the source body would need more than 20 million balls of radius {:?} m", b.radius.unwrap()));
+            return Err(format!(
+                "the source body would need more than 20 million balls of radius {:?} m",
+                b.radius.unwrap()
+            ));
         }
     }
     out.sort_by(|a, b| b.total_cmp(a));
@@ -92,7 +100,10 @@ pub fn sample_radii(b: &Build, dim: u8, body_volume: f64, rng: &mut Rng) -> Resu
 pub fn estimate_count(b: &Build, dim: u8, body_volume: f64) -> usize {
     let mut rng = Rng::new(b.seed);
     let n = 20_000;
-    let mean: f64 = (0..n).map(|_| ball_volume(dim, draw(b, dim, &mut rng))).sum::<f64>() / n as f64;
+    let mean: f64 = (0..n)
+        .map(|_| ball_volume(dim, draw(b, dim, &mut rng)))
+        .sum::<f64>()
+        / n as f64;
     ((1.0 - b.porosity) * body_volume / mean).ceil() as usize
 }
 
@@ -112,7 +123,13 @@ pub fn place(body: &Body, dim: u8, radii: &[f64], scale: f64, rng: &mut Rng) -> 
     let (lo, hi) = body.bounds();
     let rmax = radii.first().copied().unwrap_or(1.0) * scale;
     let cell = 2.0 * rmax;
-    let key = |p: [f64; 3]| -> (i64, i64, i64) { (((p[0] - lo[0]) / cell).floor() as i64, ((p[1] - lo[1]) / cell).floor() as i64, ((p[2] - lo[2]) / cell).floor() as i64) };
+    let key = |p: [f64; 3]| -> (i64, i64, i64) {
+        (
+            ((p[0] - lo[0]) / cell).floor() as i64,
+            ((p[1] - lo[1]) / cell).floor() as i64,
+            ((p[2] - lo[2]) / cell).floor() as i64,
+        )
+    };
     let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
     let mut pos: Vec<[f64; 3]> = Vec::with_capacity(radii.len());
     let mut rad: Vec<f64> = Vec::with_capacity(radii.len());
@@ -137,7 +154,9 @@ pub fn place(body: &Body, dim: u8, radii: &[f64], scale: f64, rng: &mut Rng) -> 
                         if let Some(v) = grid.get(&(i + di, j + dj, kk + dk)) {
                             for &q in v {
                                 let o = pos[q as usize];
-                                let d2 = (o[0] - p[0]).powi(2) + (o[1] - p[1]).powi(2) + (o[2] - p[2]).powi(2);
+                                let d2 = (o[0] - p[0]).powi(2)
+                                    + (o[1] - p[1]).powi(2)
+                                    + (o[2] - p[2]).powi(2);
                                 let s = rr + rad[q as usize] * scale;
                                 if d2 < s * s {
                                     free = false;
@@ -162,7 +181,11 @@ pub fn place(body: &Body, dim: u8, radii: &[f64], scale: f64, rng: &mut Rng) -> 
             None => skipped += 1,
         }
     }
-    Placed { pos, radius: rad, skipped }
+    Placed {
+        pos,
+        radius: rad,
+        skipped,
+    }
 }
 
 #[cfg(test)]
@@ -188,12 +211,18 @@ mod tests {
 
     #[test]
     fn radii_reach_the_solid_volume_and_stay_in_range() {
-        for (d, by) in [(Distribution::Uniform, DistributionBy::Number), (Distribution::Lognormal, DistributionBy::Volume)] {
+        for (d, by) in [
+            (Distribution::Uniform, DistributionBy::Number),
+            (Distribution::Lognormal, DistributionBy::Volume),
+        ] {
             let b = build(d, by);
             let r = sample_radii(&b, 2, 10_000.0, &mut Rng::new(1)).unwrap();
             let v: f64 = r.iter().map(|&x| ball_volume(2, x)).sum();
             // Stops at the first ball past the target: overshoot at most one ball (≤ 4π m²).
-            assert!((8000.0..8000.0 + 4.0 * std::f64::consts::PI).contains(&v), "{v}");
+            assert!(
+                (8000.0..8000.0 + 4.0 * std::f64::consts::PI).contains(&v),
+                "{v}"
+            );
             assert!(r.iter().all(|&x| (1.0..=2.0).contains(&x)));
             assert!(r.windows(2).all(|w| w[0] >= w[1]), "largest first");
         }
@@ -201,8 +230,20 @@ mod tests {
 
     #[test]
     fn by_volume_has_more_small_balls_than_by_number() {
-        let n = sample_radii(&build(Distribution::Uniform, DistributionBy::Number), 2, 1e5, &mut Rng::new(3)).unwrap();
-        let v = sample_radii(&build(Distribution::Uniform, DistributionBy::Volume), 2, 1e5, &mut Rng::new(3)).unwrap();
+        let n = sample_radii(
+            &build(Distribution::Uniform, DistributionBy::Number),
+            2,
+            1e5,
+            &mut Rng::new(3),
+        )
+        .unwrap();
+        let v = sample_radii(
+            &build(Distribution::Uniform, DistributionBy::Volume),
+            2,
+            1e5,
+            &mut Rng::new(3),
+        )
+        .unwrap();
         let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
         // By number: mean 1.5. By volume (density ∝ 1/r² on [1, 2]): mean = ln 2 / (1/2) ≈ 1.386.
         assert!((mean(&n) - 1.5).abs() < 0.02, "{}", mean(&n));

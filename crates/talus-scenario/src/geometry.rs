@@ -6,10 +6,12 @@ use talus_io::TriMesh;
 /// Signed area of a polygon (positive counter-clockwise) [m²].
 pub fn polygon_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();
-    (0..n).map(|i| {
-        let (a, b) = (p[i], p[(i + 1) % n]);
-        a[0] * b[1] - b[0] * a[1]
-    }).sum::<f64>()
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
         * 0.5
 }
 
@@ -49,7 +51,11 @@ pub fn in_polygon(p: &[[f64; 2]], q: [f64; 2]) -> bool {
 pub fn seg_distance(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
     let d = [b[0] - a[0], b[1] - a[1]];
     let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 { (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let c = [a[0] + t * d[0] - q[0], a[1] + t * d[1] - q[1]];
     (c[0] * c[0] + c[1] * c[1]).sqrt()
 }
@@ -57,7 +63,9 @@ pub fn seg_distance(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
 /// Distance from `q` to the boundary of a closed polygon.
 pub fn polygon_boundary_distance(p: &[[f64; 2]], q: [f64; 2]) -> f64 {
     let n = p.len();
-    (0..n).map(|i| seg_distance(p[i], p[(i + 1) % n], q)).fold(f64::INFINITY, f64::min)
+    (0..n)
+        .map(|i| seg_distance(p[i], p[(i + 1) % n], q))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Highest y of a set of polylines at abscissa x (a vertical ray from above), if any spans x.
@@ -70,7 +78,11 @@ pub fn profile_height(lines: &[Vec<[f64; 2]>], x: f64) -> Option<f64> {
             if x < lo[0] || x > hi[0] {
                 continue;
             }
-            let y = if hi[0] > lo[0] { lo[1] + (x - lo[0]) / (hi[0] - lo[0]) * (hi[1] - lo[1]) } else { lo[1].max(hi[1]) };
+            let y = if hi[0] > lo[0] {
+                lo[1] + (x - lo[0]) / (hi[0] - lo[0]) * (hi[1] - lo[1])
+            } else {
+                lo[1].max(hi[1])
+            };
             best = Some(best.map_or(y, |b: f64| b.max(y)));
         }
     }
@@ -84,7 +96,11 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// Closest point on triangle abc to p (Ericson, region tests).
@@ -128,7 +144,11 @@ pub fn closest_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -
     let denom = 1.0 / (va + vb + vc);
     let v = vb * denom;
     let w = vc * denom;
-    [a[0] + ab[0] * v + ac[0] * w, a[1] + ab[1] * v + ac[1] * w, a[2] + ab[2] * v + ac[2] * w]
+    [
+        a[0] + ab[0] * v + ac[0] * w,
+        a[1] + ab[1] * v + ac[1] * w,
+        a[2] + ab[2] * v + ac[2] * w,
+    ]
 }
 
 /// A triangle mesh with a plan-view (x–y) bin index.
@@ -152,9 +172,19 @@ impl MeshIndex {
         let cell = (2.0 * area / nt).sqrt().max(1e-9);
         let nx = (((hi[0] - lo[0]) / cell).ceil() as usize).clamp(1, 4096);
         let ny = (((hi[1] - lo[1]) / cell).ceil() as usize).clamp(1, 4096);
-        let cell = ((hi[0] - lo[0]) / nx as f64).max((hi[1] - lo[1]) / ny as f64).max(1e-9);
+        let cell = ((hi[0] - lo[0]) / nx as f64)
+            .max((hi[1] - lo[1]) / ny as f64)
+            .max(1e-9);
         let mut bins = vec![Vec::new(); nx * ny];
-        let mut m = MeshIndex { mesh, lo, hi, cell, nx, ny, bins: vec![] };
+        let mut m = MeshIndex {
+            mesh,
+            lo,
+            hi,
+            cell,
+            nx,
+            ny,
+            bins: vec![],
+        };
         for (k, t) in m.mesh.triangles.iter().enumerate() {
             let c = m.mesh.corners(t);
             let xmin = c.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
@@ -178,8 +208,12 @@ impl MeshIndex {
     }
 
     fn bin_of(&self, x: f64, y: f64) -> (usize, usize) {
-        let i = ((x - self.lo[0]) / self.cell).floor().clamp(0.0, (self.nx - 1) as f64) as usize;
-        let j = ((y - self.lo[1]) / self.cell).floor().clamp(0.0, (self.ny - 1) as f64) as usize;
+        let i = ((x - self.lo[0]) / self.cell)
+            .floor()
+            .clamp(0.0, (self.nx - 1) as f64) as usize;
+        let j = ((y - self.lo[1]) / self.cell)
+            .floor()
+            .clamp(0.0, (self.ny - 1) as f64) as usize;
         (i, j)
     }
 
@@ -215,7 +249,12 @@ impl MeshIndex {
 
     /// Whether p is inside the closed mesh (odd number of crossings above it).
     pub fn contains(&self, p: [f64; 3]) -> bool {
-        self.crossings(p[0], p[1]).iter().filter(|&&z| z > p[2]).count() % 2 == 1
+        self.crossings(p[0], p[1])
+            .iter()
+            .filter(|&&z| z > p[2])
+            .count()
+            % 2
+            == 1
     }
 
     /// Distance from p to the mesh, looking no farther than `range` (∞ when nothing is that close).
@@ -237,10 +276,14 @@ impl MeshIndex {
 
     /// Enclosed volume by the divergence theorem (absolute value; exact for a closed mesh) [m³].
     pub fn enclosed_volume(&self) -> f64 {
-        self.mesh.triangles.iter().map(|t| {
-            let [a, b, c] = self.mesh.corners(t);
-            dot(a, cross(b, c)) / 6.0
-        }).sum::<f64>()
+        self.mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = self.mesh.corners(t);
+                dot(a, cross(b, c)) / 6.0
+            })
+            .sum::<f64>()
             .abs()
     }
 
@@ -277,7 +320,11 @@ pub fn boundary_edges(m: &TriMesh) -> Vec<[u32; 2]> {
             e.0 += 1;
         }
     }
-    let mut out: Vec<[u32; 2]> = count.into_values().filter(|(c, _)| *c == 1).map(|(_, e)| e).collect();
+    let mut out: Vec<[u32; 2]> = count
+        .into_values()
+        .filter(|(c, _)| *c == 1)
+        .map(|(_, e)| e)
+        .collect();
     out.sort_unstable();
     out
 }
@@ -301,9 +348,28 @@ mod tests {
     fn cube() -> TriMesh {
         // Unit cube from 12 triangles (outward winding not needed for the tests below).
         let v = |x: f64, y: f64, z: f64| [x, y, z];
-        let c = [v(0., 0., 0.), v(1., 0., 0.), v(1., 1., 0.), v(0., 1., 0.), v(0., 0., 1.), v(1., 0., 1.), v(1., 1., 1.), v(0., 1., 1.)];
-        let q = [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
-        TriMesh::from_soup(q.iter().flat_map(|f| [[c[f[0]], c[f[1]], c[f[2]]], [c[f[0]], c[f[2]], c[f[3]]]]))
+        let c = [
+            v(0., 0., 0.),
+            v(1., 0., 0.),
+            v(1., 1., 0.),
+            v(0., 1., 0.),
+            v(0., 0., 1.),
+            v(1., 0., 1.),
+            v(1., 1., 1.),
+            v(0., 1., 1.),
+        ];
+        let q = [
+            [0, 1, 2, 3],
+            [4, 5, 6, 7],
+            [0, 1, 5, 4],
+            [1, 2, 6, 5],
+            [2, 3, 7, 6],
+            [3, 0, 4, 7],
+        ];
+        TriMesh::from_soup(
+            q.iter()
+                .flat_map(|f| [[c[f[0]], c[f[1]], c[f[2]]], [c[f[0]], c[f[2]], c[f[3]]]]),
+        )
     }
 
     #[test]
@@ -315,6 +381,9 @@ mod tests {
         assert!((m.enclosed_volume() - 1.0).abs() < 1e-12);
         assert!((m.distance_within([0.5, 0.5, 0.8], 1.0) - 0.2).abs() < 1e-12);
         assert_eq!(m.height(0.5, 0.5), Some(1.0));
-        assert!(boundary_edges(&m.mesh).is_empty(), "a closed mesh has no boundary edges");
+        assert!(
+            boundary_edges(&m.mesh).is_empty(),
+            "a closed mesh has no boundary edges"
+        );
     }
 }

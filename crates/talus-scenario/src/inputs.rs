@@ -48,7 +48,12 @@ pub enum Body {
     Closed(MeshIndex),
     /// Between a top and a bottom surface; `skirt` closes the sides (walls down from the
     /// top mesh's boundary edges), `bottom_is_terrain` says whether the bottom is a wall already.
-    Between { top: MeshIndex, bottom: MeshIndex, skirt: MeshIndex, bottom_is_terrain: bool },
+    Between {
+        top: MeshIndex,
+        bottom: MeshIndex,
+        skirt: MeshIndex,
+        bottom_is_terrain: bool,
+    },
 }
 
 impl Body {
@@ -57,10 +62,12 @@ impl Body {
         match self {
             Body::Polygon(poly) => geometry::in_polygon(poly, [p[0], p[1]]),
             Body::Closed(m) => m.contains(p),
-            Body::Between { top, bottom, .. } => match (top.height(p[0], p[1]), bottom.height(p[0], p[1])) {
-                (Some(t), Some(b)) => p[2] > b && p[2] < t,
-                _ => false,
-            },
+            Body::Between { top, bottom, .. } => {
+                match (top.height(p[0], p[1]), bottom.height(p[0], p[1])) {
+                    (Some(t), Some(b)) => p[2] > b && p[2] < t,
+                    _ => false,
+                }
+            }
         }
     }
     /// Distance from p to the boundary, looking no farther than `range`.
@@ -68,7 +75,12 @@ impl Body {
         match self {
             Body::Polygon(poly) => geometry::polygon_boundary_distance(poly, [p[0], p[1]]),
             Body::Closed(m) => m.distance_within(p, range),
-            Body::Between { top, bottom, skirt, .. } => top.distance_within(p, range).min(bottom.distance_within(p, range)).min(skirt.distance_within(p, range)),
+            Body::Between {
+                top, bottom, skirt, ..
+            } => top
+                .distance_within(p, range)
+                .min(bottom.distance_within(p, range))
+                .min(skirt.distance_within(p, range)),
         }
     }
     /// Bounding box (2D: z = 0).
@@ -94,10 +106,19 @@ impl Body {
                     .vertices
                     .iter()
                     .map(|v| [v[0], v[1]])
-                    .chain([[tl[0], tl[1]], [th[0], tl[1]], [tl[0], th[1]], [th[0], th[1]]])
+                    .chain([
+                        [tl[0], tl[1]],
+                        [th[0], tl[1]],
+                        [tl[0], th[1]],
+                        [th[0], th[1]],
+                    ])
                     .filter_map(|q| bottom.height(q[0], q[1]))
                     .fold(f64::INFINITY, f64::min);
-                let zb = if zb.is_finite() { zb.min(tl[2]) } else { bottom.bounds().0[2] };
+                let zb = if zb.is_finite() {
+                    zb.min(tl[2])
+                } else {
+                    bottom.bounds().0[2]
+                };
                 ([tl[0], tl[1], zb], th)
             }
         }
@@ -106,17 +127,23 @@ impl Body {
     /// A point inside (or at the middle of) the body, for placement checks.
     pub fn interior_point(&self) -> [f64; 3] {
         let (lo, hi) = self.bounds();
-        let mid = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+        let mid = [
+            (lo[0] + hi[0]) / 2.0,
+            (lo[1] + hi[1]) / 2.0,
+            (lo[2] + hi[2]) / 2.0,
+        ];
         match self {
             Body::Polygon(p) => {
                 let c = geometry::polygon_centroid(p);
                 [c[0], c[1], 0.0]
             }
             Body::Closed(_) => mid,
-            Body::Between { top, bottom, .. } => match (top.height(mid[0], mid[1]), bottom.height(mid[0], mid[1])) {
-                (Some(t), Some(b)) => [mid[0], mid[1], 0.5 * (t + b)],
-                _ => mid,
-            },
+            Body::Between { top, bottom, .. } => {
+                match (top.height(mid[0], mid[1]), bottom.height(mid[0], mid[1])) {
+                    (Some(t), Some(b)) => [mid[0], mid[1], 0.5 * (t + b)],
+                    _ => mid,
+                }
+            }
         }
     }
     /// Volume (2D: area per metre of thickness) [m³].
@@ -164,8 +191,16 @@ pub struct Inputs {
 
 fn read_err(e: ReadError, named_by: &str) -> ScenarioError {
     match e {
-        ReadError::Io { path, source } => ScenarioError::new(&path, format!("cannot read: {source}")).hint(format!("named by `{named_by}`")),
-        ReadError::Syntax { path, location, expected, found } => {
+        ReadError::Io { path, source } => {
+            ScenarioError::new(&path, format!("cannot read: {source}"))
+                .hint(format!("named by `{named_by}`"))
+        }
+        ReadError::Syntax {
+            path,
+            location,
+            expected,
+            found,
+        } => {
             let mut se = ScenarioError::new(&path, format!("expected {expected}, found {found}"));
             match location {
                 talus_io::Location::Line(l) => {
@@ -173,7 +208,9 @@ fn read_err(e: ReadError, named_by: &str) -> ScenarioError {
                     se.col = 1;
                 }
                 talus_io::Location::Byte(b) => se.message = format!("at byte {b}: {}", se.message),
-                talus_io::Location::End => se.message = format!("at the end of the file: {}", se.message),
+                talus_io::Location::End => {
+                    se.message = format!("at the end of the file: {}", se.message)
+                }
                 talus_io::Location::File => {}
             }
             se.hint(format!("named by `{named_by}`"))
@@ -182,15 +219,25 @@ fn read_err(e: ReadError, named_by: &str) -> ScenarioError {
 }
 
 fn read_mesh(p: &Path, named_by: &str) -> Result<TriMesh, ScenarioError> {
-    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = p
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     let m = match ext.as_str() {
         "stl" => talus_io::stl::read_stl(p),
         "obj" => talus_io::obj::read_obj(p),
-        _ => return Err(ScenarioError::new(p, "expected an `.stl` or `.obj` mesh").hint(format!("named by `{named_by}`"))),
+        _ => {
+            return Err(ScenarioError::new(p, "expected an `.stl` or `.obj` mesh")
+                .hint(format!("named by `{named_by}`")))
+        }
     }
     .map_err(|e| read_err(e, named_by))?;
     if m.triangles.is_empty() {
-        return Err(ScenarioError::new(p, "the mesh has no (non-degenerate) triangles").hint(format!("named by `{named_by}`")));
+        return Err(
+            ScenarioError::new(p, "the mesh has no (non-degenerate) triangles")
+                .hint(format!("named by `{named_by}`")),
+        );
     }
     Ok(m)
 }
@@ -211,9 +258,12 @@ fn skirt(top: &TriMesh, z_bottom: f64) -> TriMesh {
 pub fn load_inputs(sc: &Scenario) -> Result<Inputs, ScenarioError> {
     let terrain = match &sc.terrain {
         TerrainSpec::Points(p) => Terrain::Lines(vec![p.clone()]),
-        TerrainSpec::Csv(p) => Terrain::Lines(vec![talus_io::profile::read_profile_csv(p).map_err(|e| read_err(e, "terrain.csv"))?]),
+        TerrainSpec::Csv(p) => Terrain::Lines(vec![
+            talus_io::profile::read_profile_csv(p).map_err(|e| read_err(e, "terrain.csv"))?
+        ]),
         TerrainSpec::Dxf(p, layer) => {
-            let lines = talus_io::dxf::read_dxf_polylines(p).map_err(|e| read_err(e, "terrain.dxf"))?;
+            let lines =
+                talus_io::dxf::read_dxf_polylines(p).map_err(|e| read_err(e, "terrain.dxf"))?;
             let lines: Vec<Vec<[f64; 2]>> = lines
                 .into_iter()
                 .filter(|l| layer.as_ref().map_or(true, |n| &l.layer == n))
@@ -227,8 +277,14 @@ pub fn load_inputs(sc: &Scenario) -> Result<Inputs, ScenarioError> {
                 .filter(|p| p.len() >= 2)
                 .collect();
             if lines.is_empty() {
-                let what = layer.as_ref().map_or(String::new(), |n| format!(" on layer `{n}`"));
-                return Err(ScenarioError::new(p, format!("no polyline with two or more vertices{what} in the ENTITIES section")).hint("named by `terrain.dxf`"));
+                let what = layer
+                    .as_ref()
+                    .map_or(String::new(), |n| format!(" on layer `{n}`"));
+                return Err(ScenarioError::new(
+                    p,
+                    format!("no polyline with two or more vertices{what} in the ENTITIES section"),
+                )
+                .hint("named by `terrain.dxf`"));
             }
             Terrain::Lines(lines)
         }
@@ -240,23 +296,35 @@ pub fn load_inputs(sc: &Scenario) -> Result<Inputs, ScenarioError> {
     match &sc.source {
         SourceSpec::Polygon(p) => body = Some(Body::Polygon(p.clone())),
         SourceSpec::PolygonCsv(p) => {
-            let pts = talus_io::profile::read_profile_csv(p).map_err(|e| read_err(e, "source.polygon_csv"))?;
+            let pts = talus_io::profile::read_profile_csv(p)
+                .map_err(|e| read_err(e, "source.polygon_csv"))?;
             if pts.len() < 3 || geometry::polygon_area(&pts) == 0.0 {
-                return Err(ScenarioError::new(p, "a source polygon needs at least 3 vertices enclosing a non-zero area").hint("named by `source.polygon_csv`"));
+                return Err(ScenarioError::new(
+                    p,
+                    "a source polygon needs at least 3 vertices enclosing a non-zero area",
+                )
+                .hint("named by `source.polygon_csv`"));
             }
             body = Some(Body::Polygon(pts));
         }
         SourceSpec::Mesh(p) => {
             let m = read_mesh(p, "source.mesh")?;
             if !geometry::boundary_edges(&m).is_empty() {
-                return Err(ScenarioError::new(p, "the source mesh is not closed (some edges belong to one triangle only)").hint("use a watertight mesh, or `between = { top, bottom }`"));
+                return Err(ScenarioError::new(
+                    p,
+                    "the source mesh is not closed (some edges belong to one triangle only)",
+                )
+                .hint("use a watertight mesh, or `between = { top, bottom }`"));
             }
             body = Some(Body::Closed(MeshIndex::new(m)));
         }
         SourceSpec::Between(top, bottom) => {
             let t = read_mesh(top, "source.between.top")?;
             let (b, bottom_is_terrain) = match bottom {
-                Some(p) => (MeshIndex::new(read_mesh(p, "source.between.bottom")?), false),
+                Some(p) => (
+                    MeshIndex::new(read_mesh(p, "source.between.bottom")?),
+                    false,
+                ),
                 None => match &terrain {
                     Terrain::Mesh(m) => (m.clone(), true),
                     Terrain::Lines(_) => unreachable!("validated: 3D terrain is a mesh"),
@@ -264,35 +332,60 @@ pub fn load_inputs(sc: &Scenario) -> Result<Inputs, ScenarioError> {
             };
             let zb = b.bounds().0[2] - 1.0;
             let s = MeshIndex::new(skirt(&t, zb));
-            body = Some(Body::Between { top: MeshIndex::new(t), bottom: b, skirt: s, bottom_is_terrain });
+            body = Some(Body::Between {
+                top: MeshIndex::new(t),
+                bottom: b,
+                skirt: s,
+                bottom_is_terrain,
+            });
         }
         SourceSpec::Balls(p) => {
             let mut set = BallSet::default();
             if sc.dimension == 2 {
-                let r = talus_io::balls::read_balls_2d(p).map_err(|e| read_err(e, "source.balls"))?;
+                let r =
+                    talus_io::balls::read_balls_2d(p).map_err(|e| read_err(e, "source.balls"))?;
                 set.pos = r.pos.iter().map(|q| [q[0], q[1], 0.0]).collect();
                 set.radius = r.radius.clone();
-                set.vel = r.vel.as_ref().map_or(vec![[0.0; 3]; r.len()], |v| v.iter().map(|q| [q[0], q[1], 0.0]).collect());
-                set.spin = r.spin.as_ref().map_or(vec![[0.0; 3]; r.len()], |v| v.iter().map(|&w| [0.0, 0.0, w]).collect());
+                set.vel = r.vel.as_ref().map_or(vec![[0.0; 3]; r.len()], |v| {
+                    v.iter().map(|q| [q[0], q[1], 0.0]).collect()
+                });
+                set.spin = r.spin.as_ref().map_or(vec![[0.0; 3]; r.len()], |v| {
+                    v.iter().map(|&w| [0.0, 0.0, w]).collect()
+                });
             } else {
-                let r = talus_io::balls::read_balls_3d(p).map_err(|e| read_err(e, "source.balls"))?;
+                let r =
+                    talus_io::balls::read_balls_3d(p).map_err(|e| read_err(e, "source.balls"))?;
                 set.pos = r.pos.clone();
                 set.radius = r.radius.clone();
                 set.vel = r.vel.clone().unwrap_or(vec![[0.0; 3]; r.len()]);
                 set.spin = r.spin.clone().unwrap_or(vec![[0.0; 3]; r.len()]);
             }
             if set.pos.is_empty() {
-                return Err(ScenarioError::new(p, "the ball file holds no balls").hint("named by `source.balls`"));
+                return Err(ScenarioError::new(p, "the ball file holds no balls")
+                    .hint("named by `source.balls`"));
             }
             balls = Some(set);
         }
         SourceSpec::Checkpoint(p) => {
-            let bytes = std::fs::read(p).map_err(|e| ScenarioError::new(p, format!("cannot read: {e}")).hint("named by `source.checkpoint`"))?;
-            let set = if sc.dimension == 2 { crate::checkpoint::balls_of::<talus_core::D2>(&bytes) } else { crate::checkpoint::balls_of::<talus_core::D3>(&bytes) };
-            balls = Some(set.map_err(|e| ScenarioError::new(p, e).hint("named by `source.checkpoint`"))?);
+            let bytes = std::fs::read(p).map_err(|e| {
+                ScenarioError::new(p, format!("cannot read: {e}"))
+                    .hint("named by `source.checkpoint`")
+            })?;
+            let set = if sc.dimension == 2 {
+                crate::checkpoint::balls_of::<talus_core::D2>(&bytes)
+            } else {
+                crate::checkpoint::balls_of::<talus_core::D3>(&bytes)
+            };
+            balls = Some(
+                set.map_err(|e| ScenarioError::new(p, e).hint("named by `source.checkpoint`"))?,
+            );
         }
     }
-    let inputs = Inputs { terrain, body, balls };
+    let inputs = Inputs {
+        terrain,
+        body,
+        balls,
+    };
     check_over_terrain(sc, &inputs)?;
     Ok(inputs)
 }

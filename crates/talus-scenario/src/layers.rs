@@ -18,7 +18,11 @@ impl TopSurface {
         let b = &w.balls;
         let width = 2.0 * b.radius.iter().cloned().fold(0.0, f64::max).max(1e-9);
         let up = D::N - 1;
-        let mut s = TopSurface { width, top: HashMap::new(), three_d: D::N == 3 };
+        let mut s = TopSurface {
+            width,
+            top: HashMap::new(),
+            three_d: D::N == 3,
+        };
         for i in 0..b.len() {
             let p = b.pos[i].to3();
             let k = s.key(p[0], p[1]);
@@ -29,7 +33,14 @@ impl TopSurface {
         s
     }
     fn key(&self, x: f64, y: f64) -> (i64, i64) {
-        ((x / self.width).floor() as i64, if self.three_d { (y / self.width).floor() as i64 } else { 0 })
+        (
+            (x / self.width).floor() as i64,
+            if self.three_d {
+                (y / self.width).floor() as i64
+            } else {
+                0
+            },
+        )
     }
     /// Elevation of the top surface over (x, y).
     pub fn at(&self, x: f64, y: f64) -> Option<f64> {
@@ -58,7 +69,9 @@ pub fn assign<D: Dim>(sc: &Scenario, w: &mut World<D>) {
             if inside {
                 if let Some(m) = layer.material {
                     w.balls.material[i] = m;
-                    let rho = sc.materials[m as usize].density.expect("validated: layer material has a density");
+                    let rho = sc.materials[m as usize]
+                        .density
+                        .expect("validated: layer material has a density");
                     w.balls.density[i] = rho;
                     let r = w.balls.radius[i];
                     w.balls.set_radius(i, r);

@@ -61,7 +61,11 @@ pub struct Source {
 impl Source {
     pub fn new(file: impl AsRef<Path>, text: String) -> Self {
         let doc = toml_edit::ImDocument::parse(text.clone()).ok();
-        Source { file: file.as_ref().to_path_buf(), text, doc }
+        Source {
+            file: file.as_ref().to_path_buf(),
+            text,
+            doc,
+        }
     }
 
     /// Byte span of the value (or table header) at `path`, falling back to the nearest
@@ -99,9 +103,15 @@ impl Source {
                     }
                     t.get(k).map(Node::Value)
                 }
-                (Node::Item(toml_edit::Item::ArrayOfTables(a)), Seg::Index(i)) => a.get(*i).map(Node::Table),
-                (Node::Item(toml_edit::Item::Value(toml_edit::Value::Array(a))), Seg::Index(i)) => a.get(*i).map(Node::Value),
-                (Node::Value(toml_edit::Value::Array(a)), Seg::Index(i)) => a.get(*i).map(Node::Value),
+                (Node::Item(toml_edit::Item::ArrayOfTables(a)), Seg::Index(i)) => {
+                    a.get(*i).map(Node::Table)
+                }
+                (Node::Item(toml_edit::Item::Value(toml_edit::Value::Array(a))), Seg::Index(i)) => {
+                    a.get(*i).map(Node::Value)
+                }
+                (Node::Value(toml_edit::Value::Array(a)), Seg::Index(i)) => {
+                    a.get(*i).map(Node::Value)
+                }
                 _ => None,
             };
             match next {
@@ -182,10 +192,19 @@ mod tests {
     fn locates_nested_keys() {
         let text = "name = \"x\"\n[contact.default]\nfriction = 0.5\n[[contact.pair]]\nmaterials = [\"a\", \"b\"]\nfriction = 0.3\n";
         let s = Source::new("t.toml", text.to_string());
-        let p = KeyPath::root().key("contact").key("pair").idx(0).key("friction");
+        let p = KeyPath::root()
+            .key("contact")
+            .key("pair")
+            .idx(0)
+            .key("friction");
         let sp = s.span(&p).unwrap();
         assert_eq!(&text[sp.start..sp.start + 3], "0.3");
-        let p = KeyPath::root().key("contact").key("pair").idx(0).key("materials").idx(1);
+        let p = KeyPath::root()
+            .key("contact")
+            .key("pair")
+            .idx(0)
+            .key("materials")
+            .idx(1);
         let sp = s.span(&p).unwrap();
         assert_eq!(&text[sp.start..sp.end], "\"b\"");
         assert_eq!(p.to_string(), "contact.pair[0].materials[1]");

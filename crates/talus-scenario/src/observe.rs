@@ -3,7 +3,15 @@
 use talus_core::{Dim, Vector, World};
 
 /// Columns of `history.csv`.
-pub const HISTORY_COLUMNS: [&str; 7] = ["time_s", "kinetic_energy_J", "mean_speed_m_s", "max_speed_m_s", "mean_displacement_m", "front_position_m", "unbalanced_ratio"];
+pub const HISTORY_COLUMNS: [&str; 7] = [
+    "time_s",
+    "kinetic_energy_J",
+    "mean_speed_m_s",
+    "max_speed_m_s",
+    "mean_displacement_m",
+    "front_position_m",
+    "unbalanced_ratio",
+];
 
 /// Index of each column in a history row.
 pub mod col {
@@ -48,7 +56,12 @@ pub fn quantile(v: &mut [f64], q: f64) -> f64 {
 /// Front position: the 99th percentile of the along-slope coordinate, so that a few stray
 /// balls do not define the front [m].
 pub fn front<D: Dim>(w: &World<D>, dir: [f64; 2]) -> f64 {
-    let mut s: Vec<f64> = w.balls.pos.iter().map(|p| along(p.to3(), dir, D::N == 3)).collect();
+    let mut s: Vec<f64> = w
+        .balls
+        .pos
+        .iter()
+        .map(|p| along(p.to3(), dir, D::N == 3))
+        .collect();
     quantile(&mut s, 0.99)
 }
 
@@ -64,7 +77,15 @@ pub fn history_row<D: Dim>(w: &World<D>, dir: [f64; 2]) -> [f64; 7] {
         sd += b.disp[i].norm();
     }
     let ke = b.kinetic_energy_translational() + b.kinetic_energy_rotational();
-    [w.time, ke, sv / n, mv, sd / n, front(w, dir), w.ratios().mean]
+    [
+        w.time,
+        ke,
+        sv / n,
+        mv,
+        sd / n,
+        front(w, dir),
+        w.ratios().mean,
+    ]
 }
 
 /// Mass centre [m] (padded to 3).

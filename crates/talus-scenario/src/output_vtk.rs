@@ -12,7 +12,12 @@ use talus_io::vtk::write_vtp;
 use talus_io::{Field, PolyData, PvdEntry, PvdWriter};
 
 /// Writes the balls at the current state to `out/<rel>`.
-pub fn write_balls<D: Dim>(out: &Path, rel: &str, w: &World<D>, monitors: &[Monitor]) -> Result<()> {
+pub fn write_balls<D: Dim>(
+    out: &Path,
+    rel: &str,
+    w: &World<D>,
+    monitors: &[Monitor],
+) -> Result<()> {
     let b = &w.balls;
     let pts: Vec<[f64; 3]> = b.pos.iter().map(|p| p.to3()).collect();
     let vel: Vec<[f64; 3]> = b.vel.iter().map(|p| p.to3()).collect();
@@ -20,8 +25,15 @@ pub fn write_balls<D: Dim>(out: &Path, rel: &str, w: &World<D>, monitors: &[Moni
     let speed: Vec<f64> = b.vel.iter().map(|v| v.norm()).collect();
     let mat: Vec<u32> = b.material.iter().map(|&m| m as u32).collect();
     let grp: Vec<u32> = b.group.iter().map(|&g| g as u32).collect();
-    let mon_of: HashMap<u32, i32> = monitors.iter().enumerate().map(|(k, m)| (m.id, k as i32)).collect();
-    let mon: Vec<i32> = b.id.iter().map(|id| *mon_of.get(id).unwrap_or(&-1)).collect();
+    let mon_of: HashMap<u32, i32> = monitors
+        .iter()
+        .enumerate()
+        .map(|(k, m)| (m.id, k as i32))
+        .collect();
+    let mon: Vec<i32> =
+        b.id.iter()
+            .map(|id| *mon_of.get(id).unwrap_or(&-1))
+            .collect();
     let fields = [
         Field::scalar("radius", &b.radius),
         Field::vector("velocity", &vel),
@@ -61,7 +73,16 @@ pub fn write_walls<D: Dim>(out: &Path, rel: &str, w: &World<D>) -> Result<()> {
     }
     wall_seg.extend(wall_tri);
     let cells = [Field::u32("wall", &wall_seg)];
-    write_vtp(out.join(rel), &PolyData { points: &pts, segments: &segs, triangles: &tris, point_data: &[], cell_data: &cells })?;
+    write_vtp(
+        out.join(rel),
+        &PolyData {
+            points: &pts,
+            segments: &segs,
+            triangles: &tris,
+            point_data: &[],
+            cell_data: &cells,
+        },
+    )?;
     Ok(())
 }
 
@@ -69,8 +90,16 @@ pub fn write_walls<D: Dim>(out: &Path, rel: &str, w: &World<D>) -> Result<()> {
 pub fn write_pvd(out: &Path, frames: &[(f64, String)], walls: &str) -> Result<()> {
     let mut entries = Vec::new();
     for (t, f) in frames {
-        entries.push(PvdEntry { time: *t, part: 0, file: f.clone() });
-        entries.push(PvdEntry { time: *t, part: 1, file: walls.to_string() });
+        entries.push(PvdEntry {
+            time: *t,
+            part: 0,
+            file: f.clone(),
+        });
+        entries.push(PvdEntry {
+            time: *t,
+            part: 1,
+            file: walls.to_string(),
+        });
     }
     PvdWriter::with_entries(out.join("run.pvd"), entries).write()?;
     Ok(())

@@ -12,7 +12,9 @@ use crate::schema::QuakeMode;
 use std::path::{Path, PathBuf};
 use talus_core::walls::{Velocity, WallMotion};
 use talus_core::{Dim, Vector, World};
-use talus_seismic::{Component, Motion, ProcessOptions, ProcessReport, ProcessedMotion, ReadOptions, Unit};
+use talus_seismic::{
+    Component, Motion, ProcessOptions, ProcessReport, ProcessedMotion, ReadOptions, Unit,
+};
 
 /// One record file and the component it holds.
 #[derive(Debug, Clone)]
@@ -60,7 +62,11 @@ impl QuakeState {
         let (t0, t1) = (self.times[k], self.times[k + 1]);
         let w = (t - t0) / (t1 - t0);
         let (a, b) = (self.acc[k], self.acc[k + 1]);
-        [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])]
+        [
+            a[0] + w * (b[0] - a[0]),
+            a[1] + w * (b[1] - a[1]),
+            a[2] + w * (b[2] - a[2]),
+        ]
     }
 }
 
@@ -68,13 +74,25 @@ impl QuakeState {
 pub fn process(q: &Earthquake) -> Result<(ProcessedMotion, ProcessReport)> {
     let mut motion = Motion::default();
     for f in &q.files {
-        let recs = talus_seismic::read_record_file(&f.path, ReadOptions { unit: q.unit, dt: q.dt }).map_err(|e| Error::Io(format!("{}: {e}", f.path.display())))?;
+        let recs = talus_seismic::read_record_file(
+            &f.path,
+            ReadOptions {
+                unit: q.unit,
+                dt: q.dt,
+            },
+        )
+        .map_err(|e| Error::Io(format!("{}: {e}", f.path.display())))?;
         if recs.len() != 1 {
-            return Err(Error::Io(format!("{}: holds {} components; give one file per component (`ew`, `ns`, `ud`)", f.path.display(), recs.len())));
+            return Err(Error::Io(format!(
+                "{}: holds {} components; give one file per component (`ew`, `ns`, `ud`)",
+                f.path.display(),
+                recs.len()
+            )));
         }
         motion.components[f.component.index()] = Some(recs.into_iter().next().unwrap());
     }
-    talus_seismic::process(&motion, &q.process).map_err(|e| Error::Io(format!("earthquake record: {e}")))
+    talus_seismic::process(&motion, &q.process)
+        .map_err(|e| Error::Io(format!("earthquake record: {e}")))
 }
 
 /// A model-axes vector of the processed motion as a world vector (2D: z → y).
@@ -109,7 +127,13 @@ pub fn install<D: Dim>(q: &Earthquake, pm: &ProcessedMotion, w: &mut World<D>) -
                 values.push(D::Vector::ZERO);
             }
             for wall in w.walls.iter_mut() {
-                let m = WallMotion { velocity: Velocity::History { times: times.clone(), values: values.clone() }, ..wall.motion.clone() };
+                let m = WallMotion {
+                    velocity: Velocity::History {
+                        times: times.clone(),
+                        values: values.clone(),
+                    },
+                    ..wall.motion.clone()
+                };
                 wall.set_motion(m);
             }
             w.invalidate();
@@ -144,9 +168,11 @@ pub fn apply_base<D: Dim>(st: &QuakeState, w: &mut World<D>) {
 /// Writes `earthquake.csv` (time, acceleration, velocity, displacement per model axis) and,
 /// with figures on, `earthquake.png` to `out`.
 pub fn write_outputs(pm: &ProcessedMotion, out: &Path, figures: bool) -> Result<()> {
-    talus_seismic::write_motion_csv(pm, out.join("earthquake.csv")).map_err(|e| Error::Io(e.to_string()))?;
+    talus_seismic::write_motion_csv(pm, out.join("earthquake.csv"))
+        .map_err(|e| Error::Io(e.to_string()))?;
     if figures {
-        talus_seismic::write_motion_png(pm, out.join("earthquake.png")).map_err(|e| Error::Io(e.to_string()))?;
+        talus_seismic::write_motion_png(pm, out.join("earthquake.png"))
+            .map_err(|e| Error::Io(e.to_string()))?;
     }
     Ok(())
 }

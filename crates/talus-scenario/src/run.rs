@@ -79,9 +79,18 @@ pub fn resume(out: &Path, opt: &RunOptions, obs: &mut dyn Observer) -> Result<Ou
     }
 }
 
-fn resume_dim<D: Dim>(sc: &Scenario, bytes: &[u8], opt: &RunOptions, obs: &mut dyn Observer) -> Result<Outcome> {
-    let (mut w, mut st) = checkpoint::decode::<D>(bytes).map_err(|e| Error::Io(format!("{}: {e}", opt.out.join(CHECKPOINT).display())))?;
-    obs.info(&format!("resume: t = {:.4} s, {} cycles done", w.time, st.run_steps));
+fn resume_dim<D: Dim>(
+    sc: &Scenario,
+    bytes: &[u8],
+    opt: &RunOptions,
+    obs: &mut dyn Observer,
+) -> Result<Outcome> {
+    let (mut w, mut st) = checkpoint::decode::<D>(bytes)
+        .map_err(|e| Error::Io(format!("{}: {e}", opt.out.join(CHECKPOINT).display())))?;
+    obs.info(&format!(
+        "resume: t = {:.4} s, {} cycles done",
+        w.time, st.run_steps
+    ));
     run_loop(sc, &mut w, &mut st, opt, obs)
 }
 
@@ -134,14 +143,32 @@ fn run_dim<D: Dim>(sc: &Scenario, opt: &RunOptions, obs: &mut dyn Observer) -> R
     let out = &opt.out;
     std::fs::create_dir_all(out.join("vtk")).map_err(io(out))?;
     talus_io::write_atomic(out.join(SCENARIO_COPY), rebase(sc).as_bytes())?;
-    let (mut w, rep) = build::settle_or_reuse::<D>(sc, &inp, out, BuildOptions { max_steps: opt.build_max_steps }, obs)?;
+    let (mut w, rep) = build::settle_or_reuse::<D>(
+        sc,
+        &inp,
+        out,
+        BuildOptions {
+            max_steps: opt.build_max_steps,
+        },
+        obs,
+    )?;
     build::finish(sc, &mut w)?;
     let terrain = deposit::terrain_of_world(&w);
-    let dir = sc.sliding_direction.unwrap_or_else(|| auto_direction(&terrain, &w));
+    let dir = sc
+        .sliding_direction
+        .unwrap_or_else(|| auto_direction(&terrain, &w));
     let three = D::N == 3;
-    let mut s: Vec<f64> = w.balls.pos.iter().map(|p| along(p.to3(), dir, three)).collect();
+    let mut s: Vec<f64> = w
+        .balls
+        .pos
+        .iter()
+        .map(|p| along(p.to3(), dir, three))
+        .collect();
     let up = D::N - 1;
-    let top = (0..w.balls.len()).max_by(|&i, &j| (w.balls.pos[i].to3()[up] + w.balls.radius[i]).total_cmp(&(w.balls.pos[j].to3()[up] + w.balls.radius[j])));
+    let top = (0..w.balls.len()).max_by(|&i, &j| {
+        (w.balls.pos[i].to3()[up] + w.balls.radius[i])
+            .total_cmp(&(w.balls.pos[j].to3()[up] + w.balls.radius[j]))
+    });
     let mut crest = [0.0; 3];
     if let Some(i) = top {
         crest = w.balls.pos[i].to3();
@@ -190,7 +217,11 @@ fn run_dim<D: Dim>(sc: &Scenario, opt: &RunOptions, obs: &mut dyn Observer) -> R
             pm.len(),
             pm.dt,
             q.start_time,
-            if q.mode == crate::schema::QuakeMode::Walls { format!("moving {} terrain wall(s)", w.walls.len()) } else { "as base acceleration on every ball".to_string() },
+            if q.mode == crate::schema::QuakeMode::Walls {
+                format!("moving {} terrain wall(s)", w.walls.len())
+            } else {
+                "as base acceleration on every ball".to_string()
+            },
             qs.peak,
             qs.peak_time
         ));
@@ -205,7 +236,11 @@ fn run_dim<D: Dim>(sc: &Scenario, opt: &RunOptions, obs: &mut dyn Observer) -> R
 /// only if they are rewritten, so the copy notes the original location in a comment. (The
 /// copy is only read back by `resume`, which needs no input files.)
 fn rebase(sc: &Scenario) -> String {
-    format!("# Copy of {} made by `talus run`; read by `talus resume`.\n{}", sc.file.display(), sc.text)
+    format!(
+        "# Copy of {} made by `talus run`; read by `talus resume`.\n{}",
+        sc.file.display(),
+        sc.text
+    )
 }
 
 /// Deletes balls that fell off the terrain: centre below its lowest point by more than
@@ -219,7 +254,13 @@ fn delete_fallen<D: Dim>(w: &mut World<D>, floor: f64) -> usize {
     w.retain_balls(&keep)
 }
 
-fn sample<D: Dim>(sc: &Scenario, w: &World<D>, st: &mut RunState, hist: &mut HistoryWriter, mon: &mut HistoryWriter) -> Result<()> {
+fn sample<D: Dim>(
+    sc: &Scenario,
+    w: &World<D>,
+    st: &mut RunState,
+    hist: &mut HistoryWriter,
+    mon: &mut HistoryWriter,
+) -> Result<()> {
     let row = observe::history_row(w, st.direction);
     hist.push(&row)?;
     let mr = monitors::row(w, &st.monitors);
@@ -250,7 +291,11 @@ fn sample<D: Dim>(sc: &Scenario, w: &World<D>, st: &mut RunState, hist: &mut His
 
 fn frame<D: Dim>(out: &Path, w: &World<D>, st: &mut RunState, record: bool) -> Result<()> {
     let k = st.vtk_frames.len();
-    let rel = if record { format!("vtk/balls_{k:06}.vtu") } else { "vtk/balls_interrupted.vtu".to_string() };
+    let rel = if record {
+        format!("vtk/balls_{k:06}.vtu")
+    } else {
+        "vtk/balls_interrupted.vtu".to_string()
+    };
     output_vtk::write_balls(out, &rel, w, &st.monitors)?;
     let mut frames = st.vtk_frames.clone();
     frames.push((w.time, rel));
@@ -274,11 +319,25 @@ fn ground<D: Dim>(terrain: &Terrain, st: &RunState, lo: f64, hi: f64) -> Vec<(f6
             }
             pts
         }
-        Terrain::Mesh(_) => deposit::terrain_profile(terrain, st.direction, st.initial.mass_centre, lo, hi, 400, D::N == 3),
+        Terrain::Mesh(_) => deposit::terrain_profile(
+            terrain,
+            st.direction,
+            st.initial.mass_centre,
+            lo,
+            hi,
+            400,
+            D::N == 3,
+        ),
     }
 }
 
-fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &RunOptions, obs: &mut dyn Observer) -> Result<Outcome> {
+fn run_loop<D: Dim>(
+    sc: &Scenario,
+    w: &mut World<D>,
+    st: &mut RunState,
+    opt: &RunOptions,
+    obs: &mut dyn Observer,
+) -> Result<Outcome> {
     let t_wall = Instant::now();
     let out = &opt.out;
     let dim = D::N;
@@ -295,16 +354,28 @@ fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &Ru
     }
     let terrain = deposit::terrain_of_world(w);
     let s_axis: Vec<f64> = st.initial.surface.iter().map(|p| p.0).collect();
-    let (lo, hi) = (s_axis.iter().cloned().fold(f64::INFINITY, f64::min), s_axis.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    let (lo, hi) = (
+        s_axis.iter().cloned().fold(f64::INFINITY, f64::min),
+        s_axis.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    );
     let span = (hi - lo).max(1.0);
     let (glo, ghi) = (lo - span, hi + 2.0 * span);
     let gr = ground::<D>(&terrain, st, glo, ghi);
     let floor = {
         let up = D::N - 1;
-        let zmin = w.walls.iter().filter_map(|wall| match &wall.shape {
-            talus_core::walls::WallShape::Mesh(m) => Some(m.vertices.iter().map(|v| wall.to_world(*v).to3()[up]).fold(f64::INFINITY, f64::min)),
-            _ => None,
-        }).fold(f64::INFINITY, f64::min);
+        let zmin = w
+            .walls
+            .iter()
+            .filter_map(|wall| match &wall.shape {
+                talus_core::walls::WallShape::Mesh(m) => Some(
+                    m.vertices
+                        .iter()
+                        .map(|v| wall.to_world(*v).to3()[up])
+                        .fold(f64::INFINITY, f64::min),
+                ),
+                _ => None,
+            })
+            .fold(f64::INFINITY, f64::min);
         zmin - 10.0 * w.balls.radius.iter().cloned().fold(0.0, f64::max)
     };
     let end = sc.run.end_time;
@@ -317,7 +388,10 @@ fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &Ru
             let gone = delete_fallen(w, floor);
             if gone > 0 {
                 st.lost += gone;
-                obs.info(&format!("t = {:.3} s: {gone} ball(s) fell off the terrain and were deleted ({} so far)", w.time, st.lost));
+                obs.info(&format!(
+                    "t = {:.3} s: {gone} ball(s) fell off the terrain and were deleted ({} so far)",
+                    w.time, st.lost
+                ));
             }
             sample(sc, w, st, &mut hist, &mut mon)?;
             while st.next_history <= w.time + 1e-12 {
@@ -337,7 +411,14 @@ fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &Ru
         if sc.output.figures {
             for (k, &t) in sc.output.snapshots.iter().enumerate() {
                 if !st.snapshots_done[k] && w.time >= t - 1e-12 {
-                    figures::snapshot(&out.join(format!("snapshot_{k:02}.png")), &format!("{} at t = {:.2} s", sc.name, w.time), w, st.direction, st.initial.mass_centre, &gr)?;
+                    figures::snapshot(
+                        &out.join(format!("snapshot_{k:02}.png")),
+                        &format!("{} at t = {:.2} s", sc.name, w.time),
+                        w,
+                        st.direction,
+                        st.initial.mass_centre,
+                        &gr,
+                    )?;
                     st.snapshots_done[k] = true;
                 }
             }
@@ -368,7 +449,15 @@ fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &Ru
         if last_wall.elapsed().as_secs_f64() > 0.25 {
             let dtw = last_wall.elapsed().as_secs_f64();
             let ke = st.history.last().map_or(0.0, |r| r[col::KE]);
-            obs.progress(&Progress { time: w.time, end_time: end, steps: st.run_steps, steps_per_second: (st.run_steps - last_steps) as f64 / dtw, kinetic_energy: ke, peak_kinetic_energy: st.ke_peak, dt: w.dt });
+            obs.progress(&Progress {
+                time: w.time,
+                end_time: end,
+                steps: st.run_steps,
+                steps_per_second: (st.run_steps - last_steps) as f64 / dtw,
+                kinetic_energy: ke,
+                peak_kinetic_energy: st.ke_peak,
+                dt: w.dt,
+            });
             last_wall = Instant::now();
             last_steps = st.run_steps;
         }
@@ -376,30 +465,92 @@ fn run_loop<D: Dim>(sc: &Scenario, w: &mut World<D>, st: &mut RunState, opt: &Ru
     obs.done();
     hist.flush()?;
     mon.flush()?;
-    let stopped_by = if interrupted { "interrupted".to_string() } else { st.finished.clone().unwrap() };
+    let stopped_by = if interrupted {
+        "interrupted".to_string()
+    } else {
+        st.finished.clone().unwrap()
+    };
     // Final frame and snapshot.
     if sc.output.vtk && (interrupted || st.vtk_frames.last().map_or(true, |f| f.0 < w.time)) {
         frame(out, w, st, !interrupted)?;
     }
     let summary = summary::compute(sc, w, st, &terrain, &stopped_by);
     if sc.output.figures {
-        figures::snapshot(&out.join(if interrupted { "snapshot_interrupted.png" } else { "snapshot_final.png" }), &format!("{} at t = {:.2} s", sc.name, w.time), w, st.direction, st.initial.mass_centre, &gr)?;
+        figures::snapshot(
+            &out.join(if interrupted {
+                "snapshot_interrupted.png"
+            } else {
+                "snapshot_final.png"
+            }),
+            &format!("{} at t = {:.2} s", sc.name, w.time),
+            w,
+            st.direction,
+            st.initial.mass_centre,
+            &gr,
+        )?;
         figures::line_figures(out, &sc.name, st, &summary.stages, dim)?;
-        let fin = deposit::surface_profile(w, st.direction, st.initial.mass_centre, 2.0 * w.balls.radius.iter().cloned().fold(0.0, f64::max));
-        let all: Vec<f64> = fin.iter().chain(st.initial.surface.iter()).map(|p| p.0).collect();
-        let (a, b) = (all.iter().cloned().fold(f64::INFINITY, f64::min), all.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+        let fin = deposit::surface_profile(
+            w,
+            st.direction,
+            st.initial.mass_centre,
+            2.0 * w.balls.radius.iter().cloned().fold(0.0, f64::max),
+        );
+        let all: Vec<f64> = fin
+            .iter()
+            .chain(st.initial.surface.iter())
+            .map(|p| p.0)
+            .collect();
+        let (a, b) = (
+            all.iter().cloned().fold(f64::INFINITY, f64::min),
+            all.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        );
         let pad = 0.1 * (b - a).max(1.0);
         let tp: Vec<(f64, f64)> = match &terrain {
-            Terrain::Lines(_) => gr.iter().copied().filter(|p| p.0 >= a - pad && p.0 <= b + pad).collect(),
-            Terrain::Mesh(_) => deposit::terrain_profile(&terrain, st.direction, st.initial.mass_centre, a - pad, b + pad, 300, true),
+            Terrain::Lines(_) => gr
+                .iter()
+                .copied()
+                .filter(|p| p.0 >= a - pad && p.0 <= b + pad)
+                .collect(),
+            Terrain::Mesh(_) => deposit::terrain_profile(
+                &terrain,
+                st.direction,
+                st.initial.mass_centre,
+                a - pad,
+                b + pad,
+                300,
+                true,
+            ),
         };
-        let xl = if dim == 2 { "x [m]" } else { "distance along the sliding direction [m]" };
-        figures::deposit_figure(out, &sc.name, xl, tp, st.initial.surface.clone(), fin, w.time)?;
+        let xl = if dim == 2 {
+            "x [m]"
+        } else {
+            "distance along the sliding direction [m]"
+        };
+        figures::deposit_figure(
+            out,
+            &sc.name,
+            xl,
+            tp,
+            st.initial.surface.clone(),
+            fin,
+            w.time,
+        )?;
     }
-    talus_io::write_atomic(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap().as_bytes())?;
+    talus_io::write_atomic(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
+    )?;
     talus_io::write_atomic(out.join(CHECKPOINT), &checkpoint::encode(w, st))?;
     let wall = t_wall.elapsed().as_secs_f64();
     let timing = serde_json::json!({ "wall_seconds_this_invocation": wall, "cycles_total": st.run_steps, "threads": rayon::current_num_threads() });
-    talus_io::write_atomic(out.join("timing.json"), serde_json::to_string_pretty(&timing).unwrap().as_bytes())?;
-    Ok(Outcome { summary, interrupted, out: out.clone(), wall_seconds: wall })
+    talus_io::write_atomic(
+        out.join("timing.json"),
+        serde_json::to_string_pretty(&timing).unwrap().as_bytes(),
+    )?;
+    Ok(Outcome {
+        summary,
+        interrupted,
+        out: out.clone(),
+        wall_seconds: wall,
+    })
 }

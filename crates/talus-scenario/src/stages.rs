@@ -29,26 +29,46 @@ pub struct Stage {
 /// motion [s].
 pub fn motion_end(rows: &[[f64; 7]], fraction: f64) -> f64 {
     let peak = rows.iter().map(|r| r[col::KE]).fold(0.0, f64::max);
-    rows.iter().rev().find(|r| r[col::KE] >= fraction * peak).map_or(0.0, |r| r[col::T])
+    rows.iter()
+        .rev()
+        .find(|r| r[col::KE] >= fraction * peak)
+        .map_or(0.0, |r| r[col::T])
 }
 
 /// The five stages; empty when there is no motion.
 pub fn detect(rows: &[[f64; 7]], fraction: f64) -> Vec<Stage> {
-    let Some(last) = rows.last() else { return vec![] };
-    let (ip, vp) = rows.iter().enumerate().map(|(k, r)| (k, r[col::MEAN_V])).fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    let Some(last) = rows.last() else {
+        return vec![];
+    };
+    let (ip, vp) = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| (k, r[col::MEAN_V]))
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
     if vp <= 0.0 {
         return vec![];
     }
     let t = |k: usize| rows[k][col::T];
-    let first = |th: f64| rows.iter().position(|r| r[col::MEAN_V] >= th * vp).unwrap_or(ip);
+    let first = |th: f64| {
+        rows.iter()
+            .position(|r| r[col::MEAN_V] >= th * vp)
+            .unwrap_or(ip)
+    };
     let t0 = t(0);
     let t_start = t(first(START));
     let t_high = t(first(HIGH));
-    let last_high = rows.iter().rposition(|r| r[col::MEAN_V] >= HIGH * vp).unwrap_or(ip);
+    let last_high = rows
+        .iter()
+        .rposition(|r| r[col::MEAN_V] >= HIGH * vp)
+        .unwrap_or(ip);
     let t_dec = t(last_high);
     let t_dep = motion_end(rows, fraction).max(t_dec);
     let t_end = last[col::T];
-    let mk = |n: &str, a: f64, b: f64| Stage { name: n.to_string(), start_s: a, end_s: b };
+    let mk = |n: &str, a: f64, b: f64| Stage {
+        name: n.to_string(),
+        start_s: a,
+        end_s: b,
+    };
     vec![
         mk("initiation", t0, t_start),
         mk("acceleration", t_start, t_high),
@@ -70,16 +90,37 @@ mod tests {
         let rows: Vec<[f64; 7]> = (0..=300)
             .map(|k| {
                 let t = k as f64 * 0.1;
-                let v = if t <= 10.0 { t } else if t <= 20.0 { 20.0 - t } else { 0.0 };
+                let v = if t <= 10.0 {
+                    t
+                } else if t <= 20.0 {
+                    20.0 - t
+                } else {
+                    0.0
+                };
                 [t, v * v, v, v, 0.0, 0.0, 0.0]
             })
             .collect();
         let s = detect(&rows, 0.01);
         let names: Vec<&str> = s.iter().map(|x| x.name.as_str()).collect();
-        assert_eq!(names, ["initiation", "acceleration", "high_speed", "deceleration", "deposition"]);
+        assert_eq!(
+            names,
+            [
+                "initiation",
+                "acceleration",
+                "high_speed",
+                "deceleration",
+                "deposition"
+            ]
+        );
         // Sampling at 0.1 s: boundaries within one sample.
         let near = |a: f64, b: f64| (a - b).abs() <= 0.1 + 1e-9;
-        assert!(near(s[0].end_s, 0.5) && near(s[1].end_s, 7.0) && near(s[2].end_s, 13.0) && near(s[3].end_s, 19.0), "{s:?}");
+        assert!(
+            near(s[0].end_s, 0.5)
+                && near(s[1].end_s, 7.0)
+                && near(s[2].end_s, 13.0)
+                && near(s[3].end_s, 19.0),
+            "{s:?}"
+        );
         assert_eq!(s[4].end_s, 30.0);
     }
 }

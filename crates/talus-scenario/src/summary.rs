@@ -88,41 +88,84 @@ fn angle(h: f64, l: f64) -> f64 {
 }
 
 /// Computes the summary of the current state.
-pub fn compute<D: Dim>(sc: &Scenario, w: &World<D>, st: &RunState, terrain: &Terrain, stopped_by: &str) -> Summary {
+pub fn compute<D: Dim>(
+    sc: &Scenario,
+    w: &World<D>,
+    st: &RunState,
+    terrain: &Terrain,
+    stopped_by: &str,
+) -> Summary {
     let three = D::N == 3;
     let up = D::N - 1;
     let dir = st.direction;
     let h = &st.history;
-    let fraction = if sc.run.stop_ke_fraction > 0.0 { sc.run.stop_ke_fraction } else { 0.01 };
+    let fraction = if sc.run.stop_ke_fraction > 0.0 {
+        sc.run.stop_ke_fraction
+    } else {
+        0.01
+    };
     let peak = |c: usize| {
-        h.iter().fold(Peak { value_m_s: 0.0, time_s: 0.0 }, |p, r| if r[c] > p.value_m_s { Peak { value_m_s: r[c], time_s: r[col::T] } } else { p })
+        h.iter().fold(
+            Peak {
+                value_m_s: 0.0,
+                time_s: 0.0,
+            },
+            |p, r| {
+                if r[c] > p.value_m_s {
+                    Peak {
+                        value_m_s: r[c],
+                        time_s: r[col::T],
+                    }
+                } else {
+                    p
+                }
+            },
+        )
     };
     let b = &w.balls;
-    let hd: Vec<f64> = b.disp.iter().map(|d| {
-        let d = d.to3();
-        if three {
-            (d[0] * d[0] + d[1] * d[1]).sqrt()
-        } else {
-            d[0].abs()
-        }
-    }).collect();
+    let hd: Vec<f64> = b
+        .disp
+        .iter()
+        .map(|d| {
+            let d = d.to3();
+            if three {
+                (d[0] * d[0] + d[1] * d[1]).sqrt()
+            } else {
+                d[0].abs()
+            }
+        })
+        .collect();
     let n = b.len().max(1) as f64;
     let cm = mass_centre(w);
     let c0 = st.initial.mass_centre;
-    let dh = if three { ((cm[0] - c0[0]).powi(2) + (cm[1] - c0[1]).powi(2)).sqrt() } else { (cm[0] - c0[0]).abs() };
+    let dh = if three {
+        ((cm[0] - c0[0]).powi(2) + (cm[1] - c0[1]).powi(2)).sqrt()
+    } else {
+        (cm[0] - c0[0]).abs()
+    };
     let drop = c0[up] - cm[up];
     // Deposit tip.
     let s: Vec<f64> = b.pos.iter().map(|p| along(p.to3(), dir, three)).collect();
     let s_tip = quantile(&mut s.clone(), 0.995);
-    let tip = (0..b.len()).min_by(|&i, &j| (s[i] - s_tip).abs().total_cmp(&(s[j] - s_tip).abs())).map(|i| (b.pos[i].to3(), b.radius[i]));
+    let tip = (0..b.len())
+        .min_by(|&i, &j| (s[i] - s_tip).abs().total_cmp(&(s[j] - s_tip).abs()))
+        .map(|i| (b.pos[i].to3(), b.radius[i]));
     let crest = st.initial.crest;
     let fahr = match tip {
         Some((p, r)) => {
             let l = along(p, dir, three) - along(crest, dir, three);
             let hh = crest[up] - (p[up] - r);
-            Travel { horizontal_m: l, drop_m: hh, travel_angle_deg: angle(hh, l) }
+            Travel {
+                horizontal_m: l,
+                drop_m: hh,
+                travel_angle_deg: angle(hh, l),
+            }
         }
-        None => Travel { horizontal_m: 0.0, drop_m: 0.0, travel_angle_deg: 0.0 },
+        None => Travel {
+            horizontal_m: 0.0,
+            drop_m: 0.0,
+            travel_angle_deg: 0.0,
+        },
     };
     let k = stride(D::N);
     let monitors = st
@@ -138,8 +181,17 @@ pub fn compute<D: Dim>(sc: &Scenario, w: &World<D>, st: &RunState, terrain: &Ter
                     pt = r[0];
                 }
             }
-            let fd = st.monitor_rows.last().map_or(0.0, |r| r[base + 2 * D::N + 1]);
-            MonitorSummary { name: mon.name.clone(), id: mon.id, peak_speed_m_s: pv, peak_time_s: pt, final_displacement_m: fd }
+            let fd = st
+                .monitor_rows
+                .last()
+                .map_or(0.0, |r| r[base + 2 * D::N + 1]);
+            MonitorSummary {
+                name: mon.name.clone(),
+                id: mon.id,
+                peak_speed_m_s: pv,
+                peak_time_s: pt,
+                final_displacement_m: fd,
+            }
         })
         .collect();
     let front = crate::observe::front(w, dir);
@@ -161,7 +213,11 @@ pub fn compute<D: Dim>(sc: &Scenario, w: &World<D>, st: &RunState, terrain: &Ter
         front_initial_m: st.initial.front,
         front_final_m: front,
         front_travel_m: front - st.initial.front,
-        mass_centre: Travel { horizontal_m: dh, drop_m: drop, travel_angle_deg: angle(drop, dh) },
+        mass_centre: Travel {
+            horizontal_m: dh,
+            drop_m: drop,
+            travel_angle_deg: angle(drop, dh),
+        },
         fahrboeschung: fahr,
         duration_of_motion_s: stages::motion_end(h, fraction),
         stages: stages::detect(h, fraction),
@@ -180,26 +236,84 @@ impl Summary {
     /// Human-readable lines for the terminal.
     pub fn text(&self) -> String {
         let mut s = String::new();
-        let area = if self.dimension == 2 { "m² (per m width)" } else { "m²" };
-        let vol = if self.dimension == 2 { "m³ per m width" } else { "m³" };
-        s += &format!("scenario            {} ({}D, {} balls{})\n", self.scenario, self.dimension, self.balls, if self.balls_lost > 0 { format!(", {} fell off the terrain", self.balls_lost) } else { String::new() });
-        s += &format!("stopped by          {} at t = {:.2} s after {} cycles (Δt = {:.3e} s)\n", self.stopped_by, self.simulated_time_s, self.steps, self.timestep_s);
-        s += &format!("peak mean speed     {:.2} m/s at {:.2} s\n", self.peak_mean_speed.value_m_s, self.peak_mean_speed.time_s);
-        s += &format!("peak maximum speed  {:.2} m/s at {:.2} s\n", self.peak_max_speed.value_m_s, self.peak_max_speed.time_s);
-        s += &format!("runout of balls     max {:.1} m, mean {:.1} m\n", self.max_runout_m, self.mean_runout_m);
+        let area = if self.dimension == 2 {
+            "m² (per m width)"
+        } else {
+            "m²"
+        };
+        let vol = if self.dimension == 2 {
+            "m³ per m width"
+        } else {
+            "m³"
+        };
+        s += &format!(
+            "scenario            {} ({}D, {} balls{})\n",
+            self.scenario,
+            self.dimension,
+            self.balls,
+            if self.balls_lost > 0 {
+                format!(", {} fell off the terrain", self.balls_lost)
+            } else {
+                String::new()
+            }
+        );
+        s += &format!(
+            "stopped by          {} at t = {:.2} s after {} cycles (Δt = {:.3e} s)\n",
+            self.stopped_by, self.simulated_time_s, self.steps, self.timestep_s
+        );
+        s += &format!(
+            "peak mean speed     {:.2} m/s at {:.2} s\n",
+            self.peak_mean_speed.value_m_s, self.peak_mean_speed.time_s
+        );
+        s += &format!(
+            "peak maximum speed  {:.2} m/s at {:.2} s\n",
+            self.peak_max_speed.value_m_s, self.peak_max_speed.time_s
+        );
+        s += &format!(
+            "runout of balls     max {:.1} m, mean {:.1} m\n",
+            self.max_runout_m, self.mean_runout_m
+        );
         s += &format!("front travel        {:.1} m\n", self.front_travel_m);
-        s += &format!("mass centre         {:.1} m horizontal, {:.1} m drop, travel angle {:.1}°\n", self.mass_centre.horizontal_m, self.mass_centre.drop_m, self.mass_centre.travel_angle_deg);
-        s += &format!("fahrböschung        H/L = {:.1}/{:.1} m, {:.1}°\n", self.fahrboeschung.drop_m, self.fahrboeschung.horizontal_m, self.fahrboeschung.travel_angle_deg);
+        s += &format!(
+            "mass centre         {:.1} m horizontal, {:.1} m drop, travel angle {:.1}°\n",
+            self.mass_centre.horizontal_m,
+            self.mass_centre.drop_m,
+            self.mass_centre.travel_angle_deg
+        );
+        s += &format!(
+            "fahrböschung        H/L = {:.1}/{:.1} m, {:.1}°\n",
+            self.fahrboeschung.drop_m,
+            self.fahrboeschung.horizontal_m,
+            self.fahrboeschung.travel_angle_deg
+        );
         s += &format!("duration of motion  {:.2} s\n", self.duration_of_motion_s);
         if !self.stages.is_empty() {
-            let st: Vec<String> = self.stages.iter().map(|x| format!("{} {:.1}–{:.1}", x.name.replace('_', " "), x.start_s, x.end_s)).collect();
+            let st: Vec<String> = self
+                .stages
+                .iter()
+                .map(|x| {
+                    format!(
+                        "{} {:.1}–{:.1}",
+                        x.name.replace('_', " "),
+                        x.start_s,
+                        x.end_s
+                    )
+                })
+                .collect();
             s += &format!("stages [s]          {}\n", st.join(", "));
         }
         let d = &self.deposit;
         s += &format!("deposit             length {:.1} m{}, max thickness {:.1} m, plan area {:.4e} {area}, volume {:.4e} {vol}\n", d.length_m, d.width_m.map_or(String::new(), |w| format!(", width {w:.1} m")), d.max_thickness_m, d.plan_area_m2, d.volume_m3);
-        s += &format!("bond breakage ratio {}\n", self.bond_breakage_ratio.map_or("n/a (no bonds)".to_string(), |r| format!("{r:.3}")));
+        s += &format!(
+            "bond breakage ratio {}\n",
+            self.bond_breakage_ratio
+                .map_or("n/a (no bonds)".to_string(), |r| format!("{r:.3}"))
+        );
         if let Some(c) = &self.bonds {
-            s += &format!("bonds: {} installed, {} intact; cracks: {} tensile, {} shear\n", c.initial, c.intact, c.broken_tension, c.broken_shear);
+            s += &format!(
+                "bonds: {} installed, {} intact; cracks: {} tensile, {} shear\n",
+                c.initial, c.intact, c.broken_tension, c.broken_shear
+            );
         }
         s
     }

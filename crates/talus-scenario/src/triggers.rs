@@ -43,7 +43,10 @@ fn change(m: &mut ContactModel, e: &Event) {
             DashpotCoefficients::Ratio { normal, shear } => (normal, shear),
             _ => (0.0, 0.0),
         };
-        m.dashpot.coefficients = DashpotCoefficients::Ratio { normal: e.damping_normal.unwrap_or(n0), shear: e.damping_shear.unwrap_or(s0) };
+        m.dashpot.coefficients = DashpotCoefficients::Ratio {
+            normal: e.damping_normal.unwrap_or(n0),
+            shear: e.damping_shear.unwrap_or(s0),
+        };
     }
 }
 

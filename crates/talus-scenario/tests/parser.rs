@@ -30,7 +30,10 @@ fn mini_is_valid() {
     let bed = sc.material_index("bed").unwrap();
     assert_eq!(sc.table.get(rock, bed).friction, 0.35);
     assert_eq!(sc.table.get(rock, rock).friction, 0.5);
-    assert_eq!(sc.table.get(rock, bed).normal, sc.table.get(rock, rock).normal);
+    assert_eq!(
+        sc.table.get(rock, bed).normal,
+        sc.table.get(rock, rock).normal
+    );
     assert_eq!(sc.gravity, [0.0, -9.81, 0.0]);
 }
 
@@ -43,7 +46,10 @@ fn unknown_key_is_located_and_the_nearest_key_suggested() {
     assert!(e.message.contains("unknown field `densty`"), "{e}");
     assert_eq!(e.hint.as_deref(), Some("did you mean `density`?"));
     let s = e.to_string();
-    assert!(s.starts_with(&format!("s.toml:{}:1:", e.line)) && s.contains("densty = 2000.0"), "{s}");
+    assert!(
+        s.starts_with(&format!("s.toml:{}:1:", e.line)) && s.contains("densty = 2000.0"),
+        "{s}"
+    );
     // A top-level typo.
     let e = err(&mini_with("[build]", "[biuld]"));
     assert_eq!(e.hint.as_deref(), Some("did you mean `build`?"), "{e}");
@@ -72,8 +78,14 @@ fn missing_or_misnamed_materials_are_refused() {
     let e = err(&mini_with("material = \"rock\"", "material = \"bed\""));
     assert!(e.message.contains("has no density"), "{e}");
     // A pair naming an unknown material.
-    let e = err(&mini_with("materials = [\"rock\", \"bed\"]", "materials = [\"rock\", \"bedrock\"]"));
-    assert!(e.message.contains("contact.pair[0].materials[1]") && e.message.contains("`bedrock`"), "{e}");
+    let e = err(&mini_with(
+        "materials = [\"rock\", \"bed\"]",
+        "materials = [\"rock\", \"bedrock\"]",
+    ));
+    assert!(
+        e.message.contains("contact.pair[0].materials[1]") && e.message.contains("`bedrock`"),
+        "{e}"
+    );
     // No friction anywhere.
     let e = err(&mini_with("friction = 0.5\n", ""));
     assert!(e.message.contains("missing `friction`"), "{e}");
@@ -88,7 +100,9 @@ fn reserved_sections_are_refused_with_the_reason() {
     assert!(e.message.contains("rasters are not yet supported"), "{e}");
     let e = err(&mini_with("seed = 3", "seed = 3\nmethod = \"deposition\""));
     assert!(e.message.contains("not yet available"), "{e}");
-    let e = err(&format!("{MINI}\n[[trigger.events]]\ntime = 1.0\nbond_strength_factor = 0.5\n"));
+    let e = err(&format!(
+        "{MINI}\n[[trigger.events]]\ntime = 1.0\nbond_strength_factor = 0.5\n"
+    ));
     assert!(e.message.contains("not yet available"), "{e}");
 }
 
@@ -107,13 +121,19 @@ fn inconsistent_choices_are_refused() {
     let e = err(&mini_with("seed = 3", "seed = 3\nporosity = 0.05"));
     assert!(e.message.contains("random close packing"), "{e}");
     // Both stiffness forms.
-    let e = err(&mini_with("kratio = 1.5", "kratio = 1.5\nkn = 1e6\nks = 1e6"));
+    let e = err(&mini_with(
+        "kratio = 1.5",
+        "kratio = 1.5\nkn = 1e6\nks = 1e6",
+    ));
     assert!(e.message.contains("give only one of `emod`, `kn`"), "{e}");
     // An event that changes nothing.
     let e = err(&format!("{MINI}\n[[trigger.events]]\ntime = 1.0\n"));
     assert!(e.message.contains("changes nothing"), "{e}");
     // Gravity with the wrong number of components.
-    let e = err(&mini_with("dimension = 2", "dimension = 2\ngravity = [0.0, 0.0, -9.81]"));
+    let e = err(&mini_with(
+        "dimension = 2",
+        "dimension = 2\ngravity = [0.0, 0.0, -9.81]",
+    ));
     assert!(e.message.contains("expected 2 components"), "{e}");
     // Unknown group.
     let e = err(&mini_with("group = \"top\"", "group = \"tpo\""));
@@ -127,7 +147,9 @@ fn events_are_validated_and_resolved() {
     assert_eq!(sc.events.len(), 2);
     assert_eq!(sc.events[0].friction, Some(0.2));
     assert_eq!(sc.events[0].pairs.as_ref().unwrap().len(), 1);
-    let e = err(&format!("{MINI}\n[[trigger.events]]\non = \"peak_base_acceleration\"\nfriction = 0.2\n"));
+    let e = err(&format!(
+        "{MINI}\n[[trigger.events]]\non = \"peak_base_acceleration\"\nfriction = 0.2\n"
+    ));
     assert!(e.message.contains("needs earthquake loading"), "{e}");
 }
 
@@ -142,29 +164,49 @@ fn earthquakes_are_validated_and_resolved() {
     assert_eq!(e.files.len(), 1);
     assert_eq!(e.files[0].component, Component::Ew);
     assert!(e.files[0].path.ends_with("q.AT2"));
-    assert_eq!(e.process.orientation, Orientation::Project2d { azimuth_deg: 120.0 });
+    assert_eq!(
+        e.process.orientation,
+        Orientation::Project2d { azimuth_deg: 120.0 }
+    );
     assert_eq!(e.process.window, Some((1.0, 9.0)));
     assert_eq!(e.process.target_pga, [Some(2.5), Some(2.5), None]);
     assert_eq!(e.process.baseline_order, Some(1));
-    assert_eq!(e.process.filter.unwrap().band, Band::BandPass { low: 0.1, high: 20.0 });
+    assert_eq!(
+        e.process.filter.unwrap().band,
+        Band::BandPass {
+            low: 0.1,
+            high: 20.0
+        }
+    );
     assert_eq!(e.process.filter.unwrap().order, 4);
     assert_eq!((e.start_time, e.mode), (0.5, QuakeMode::BaseAcceleration));
     assert_eq!(sc.events.len(), 1);
     // Refusals, located.
     let e = err(&format!("{MINI}\n[trigger.earthquake]\nmode = \"walls\"\n"));
     assert!(e.message.contains("needs a record"), "{e}");
-    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\new = \"e.AT2\"\n"));
+    let e = err(&format!(
+        "{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\new = \"e.AT2\"\n"
+    ));
     assert!(e.message.contains("not both"), "{e}");
-    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nx_azimuth = 10.0\n"));
+    let e = err(&format!(
+        "{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nx_azimuth = 10.0\n"
+    ));
     assert!(e.message.contains("3D models"), "{e}");
-    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nband = [5.0, 1.0]\n"));
+    let e = err(&format!(
+        "{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nband = [5.0, 1.0]\n"
+    ));
     assert!(e.message.contains("low < high") && e.line > 0, "{e}");
-    let e = err(&format!("{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nmode = \"shake\"\n"));
+    let e = err(&format!(
+        "{MINI}\n[trigger.earthquake]\nrecord = \"q.AT2\"\nmode = \"shake\"\n"
+    ));
     assert!(e.line > 0, "{e}");
     // Three components and open band edges.
     let sc = from_text("s.toml", format!("{MINI}\n[trigger.earthquake]\new = \"e.AT2\"\nns = \"n.AT2\"\nud = \"u.AT2\"\nband = [0.0, 10.0]\nunit = \"cm/s2\"\n")).unwrap();
     let e = sc.earthquake.unwrap();
-    assert_eq!(e.files.iter().map(|f| f.component).collect::<Vec<_>>(), vec![Component::Ew, Component::Ns, Component::Ud]);
+    assert_eq!(
+        e.files.iter().map(|f| f.component).collect::<Vec<_>>(),
+        vec![Component::Ew, Component::Ns, Component::Ud]
+    );
     assert_eq!(e.process.filter.unwrap().band, Band::LowPass { fc: 10.0 });
     assert_eq!(e.mode, QuakeMode::Walls);
 }
@@ -187,8 +229,13 @@ fn bonds_are_validated_and_resolved() {
     assert!(b.rules[1].materials.is_none());
     assert!(matches!(b.rules[2].model, BondModel::Contact(c) if c.tensile_force == 100.0));
     let e = err(&format!("{MINI}\n[bonds]\n[[bonds.pair]]\nmodel = \"contact\"\ntensile_force = 1.0\nshear_force = 1.0\nten = 5.0\n"));
-    assert!(e.message.contains("parallel-bond parameter") && e.line > 0, "{e}");
-    let e = err(&format!("{MINI}\n[bonds]\n[[bonds.pair]]\nmodel = \"parallel\"\nten = 1.0\ncoh = 1.0\n"));
+    assert!(
+        e.message.contains("parallel-bond parameter") && e.line > 0,
+        "{e}"
+    );
+    let e = err(&format!(
+        "{MINI}\n[bonds]\n[[bonds.pair]]\nmodel = \"parallel\"\nten = 1.0\ncoh = 1.0\n"
+    ));
     assert!(e.message.contains("stiffness"), "{e}");
 }
 
@@ -197,9 +244,15 @@ fn the_kobe_example_loads() {
     let sc = talus_scenario::load(root().join("examples/2d/kobe-shaken-slope.toml")).unwrap();
     let e = sc.earthquake.as_ref().unwrap();
     assert!(e.files[0].path.is_file(), "{:?}", e.files[0].path);
-    assert_eq!(e.process.orientation, talus_seismic::Orientation::Project2d { azimuth_deg: 90.0 });
+    assert_eq!(
+        e.process.orientation,
+        talus_seismic::Orientation::Project2d { azimuth_deg: 90.0 }
+    );
     let (pm, _) = talus_scenario::quake::process(e).unwrap();
-    let pga = pm.channels[0].acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    let pga = pm.channels[0]
+        .acc
+        .iter()
+        .fold(0.0f64, |m, a| m.max(a.abs()));
     // About 0.50 g before filtering; the band-pass changes it a little.
     assert!((pga / 9.80665 - 0.50).abs() < 0.05, "{pga}");
 }
@@ -210,8 +263,22 @@ fn json_schema_documents_fields_and_forbids_unknown_keys() {
     assert_eq!(s["additionalProperties"], serde_json::json!(false));
     let text = s.to_string();
     assert!(text.contains("kg/m³"), "density unit in the schema");
-    assert!(text.to_lowercase().contains("effective modulus"), "emod documented");
-    for key in ["materials", "contact", "terrain", "source", "build", "run", "trigger", "monitors", "output", "bonds"] {
+    assert!(
+        text.to_lowercase().contains("effective modulus"),
+        "emod documented"
+    );
+    for key in [
+        "materials",
+        "contact",
+        "terrain",
+        "source",
+        "build",
+        "run",
+        "trigger",
+        "monitors",
+        "output",
+        "bonds",
+    ] {
         assert!(s["properties"].get(key).is_some(), "{key} in the schema");
     }
 }
@@ -232,8 +299,17 @@ fn every_example_and_the_embedded_default_validate_with_their_files() {
         let sc = talus_scenario::load(f).unwrap_or_else(|e| panic!("{e}"));
         let inp = talus_scenario::inputs::load_inputs(&sc).unwrap_or_else(|e| panic!("{e}"));
         let d = talus_scenario::derived::derive(&sc, &inp).unwrap();
-        assert!(d.ball_count > 100 && d.critical_timestep_s > 0.0, "{}: {d:?}", f.display());
+        assert!(
+            d.ball_count > 100 && d.critical_timestep_s > 0.0,
+            "{}: {d:?}",
+            f.display()
+        );
     }
-    let text = std::fs::read_to_string(root().join("examples/2d/taihongcun-idealised.toml")).unwrap();
-    assert_eq!(text, talus_scenario::defaults::DEFAULT_SCENARIO, "the embedded default is the example file");
+    let text =
+        std::fs::read_to_string(root().join("examples/2d/taihongcun-idealised.toml")).unwrap();
+    assert_eq!(
+        text,
+        talus_scenario::defaults::DEFAULT_SCENARIO,
+        "the embedded default is the example file"
+    );
 }

@@ -35,7 +35,10 @@ fn dem_sliding(slope_deg: f64, mu: f64, acc: &[f64], dt_rec: f64, t_start: f64, 
         times.push(t_start + k as f64 * dt_rec);
         values.push(up * v);
     }
-    wall.set_motion(WallMotion { velocity: Velocity::History { times, values }, ..Default::default() });
+    wall.set_motion(WallMotion {
+        velocity: Velocity::History { times, values },
+        ..Default::default()
+    });
     w.walls.push(wall);
     let m = rho * std::f64::consts::PI * r * r;
     let static_overlap = m * G * d.cos() / kn;
@@ -61,21 +64,32 @@ fn rectangular_pulse_matches_newmark() {
     let a_c = (fs - 1.0) * G * slope.to_radians().sin();
     // 0.5 g for 0.2 s, sampled at 1 ms, with a second of quiet after it.
     let dt = 1.0e-3;
-    let acc: Vec<f64> = (0..=1200).map(|k| if k <= 200 { 0.5 * G } else { 0.0 }).collect();
+    let acc: Vec<f64> = (0..=1200)
+        .map(|k| if k <= 200 { 0.5 * G } else { 0.0 })
+        .collect();
     let nm = newmark(&acc, dt, a_c).unwrap().positive.total;
     let a = 0.5 * G;
     let closed = a * (a - a_c) * 0.2f64.powi(2) / (2.0 * a_c);
     // The sampled pulse ramps over one sample at its end: Newmark's own input differs from
     // the ideal pulse by O(dt/t0) = 0.5 %.
-    assert!(((nm - closed) / closed).abs() < 1e-2, "newmark {nm} vs closed form {closed}");
+    assert!(
+        ((nm - closed) / closed).abs() < 1e-2,
+        "newmark {nm} vs closed form {closed}"
+    );
     let dem = dem_sliding(slope, mu, &acc, dt, 0.3, 0.3 + 1.4);
     eprintln!("pulse: closed form {closed:.5} m, Newmark {nm:.5} m, DEM {dem:.5} m");
-    assert!(((dem - nm) / nm).abs() < 0.02, "DEM {dem} m vs Newmark {nm} m");
+    assert!(
+        ((dem - nm) / nm).abs() < 0.02,
+        "DEM {dem} m vs Newmark {nm} m"
+    );
 }
 
 #[test]
 fn kobe_record_matches_newmark() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/kobe-1995-nishi-akashi-090.AT2");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/kobe-1995-nishi-akashi-090.AT2"
+    );
     let rec = talus_seismic::read_at2(path).unwrap();
     // The first 15 s hold the strong motion; keep the test short.
     let n = (15.0 / rec.dt) as usize;
@@ -87,5 +101,8 @@ fn kobe_record_matches_newmark() {
     assert!(nm > 0.01, "the record must make the block slide: {nm}");
     let dem = dem_sliding(slope, mu, acc, rec.dt, 0.3, 0.3 + 15.0 + 2.0);
     eprintln!("Kobe 0-15 s: Newmark {nm:.5} m, DEM {dem:.5} m");
-    assert!(((dem - nm) / nm).abs() < 0.03, "DEM {dem} m vs Newmark {nm} m");
+    assert!(
+        ((dem - nm) / nm).abs() < 0.03,
+        "DEM {dem} m vs Newmark {nm} m"
+    );
 }

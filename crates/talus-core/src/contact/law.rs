@@ -388,7 +388,10 @@ mod tests {
     /// radius, ball–facet L = R; 2D A = 2r·1 m; k_s = k_n/κ*.
     #[test]
     fn deformability_stiffness_formulas() {
-        let s = Stiffness::Deformability { emod: 1.0e9, kratio: 2.5 };
+        let s = Stiffness::Deformability {
+            emod: 1.0e9,
+            kratio: 2.5,
+        };
         let (kn, ks) = linear_stiffness::<D3>(&s, 0.01, 0.02);
         let want = std::f64::consts::PI * 1e-4 * 1e9 / 0.03;
         assert!((kn - want).abs() < 1e-12 * want);
@@ -402,8 +405,14 @@ mod tests {
     /// Springs in series (MODELS.md §1.2): k1k2/(k1+k2), or the non-zero one.
     #[test]
     fn series_stiffness() {
-        assert_eq!(Stiffness::series(2e6, 1e6, 2e6, 1e6), Stiffness::Direct { kn: 1e6, ks: 5e5 });
-        assert_eq!(Stiffness::series(3e6, 1e6, 0.0, 0.0), Stiffness::Direct { kn: 3e6, ks: 1e6 });
+        assert_eq!(
+            Stiffness::series(2e6, 1e6, 2e6, 1e6),
+            Stiffness::Direct { kn: 1e6, ks: 5e5 }
+        );
+        assert_eq!(
+            Stiffness::series(3e6, 1e6, 0.0, 0.0),
+            Stiffness::Direct { kn: 3e6, ks: 1e6 }
+        );
     }
 
     /// One contact, closed form: linear absolute F = k_n δ; Hertz F = 4/3 E*√R* δ^1.5; the
@@ -426,12 +435,19 @@ mod tests {
         h.flags = ACTIVE; // pretend the contact existed: no activation correction
         let o = evaluate(&m, &p, &mut h, &mut x, 1e-4, false);
         assert!((o.f.z - 100.0).abs() < 1e-9);
-        assert!((o.f.x + 30.0).abs() < 1e-9, "shear capped at μF_n, opposing the sliding: {:?}", o.f);
+        assert!(
+            (o.f.x + 30.0).abs() < 1e-9,
+            "shear capped at μF_n, opposing the sliding: {:?}",
+            o.f
+        );
         assert!(h.is_sliding());
         let law = NormalLaw::hertz_from_materials(7e10, 0.3, 7e10, 0.3);
         let mh = ContactModel::hertz(law, 0.0);
         let (mut h2, mut x2) = (ContactHistory::default(), ContactExtra::default());
-        let p2 = PairState { vc: glam::DVec3::ZERO, ..p };
+        let p2 = PairState {
+            vc: glam::DVec3::ZERO,
+            ..p
+        };
         let o2 = evaluate(&mh, &p2, &mut h2, &mut x2, 1e-4, false);
         let e_star = 7e10 / (2.0 * (1.0 - 0.09));
         let want = 4.0 / 3.0 * e_star * (0.005f64).sqrt() * 1e-4f64.powf(1.5);

@@ -458,10 +458,12 @@ fn million_facet_terrain() {
     let mut w = World::<D3>::new(ContactTable::uniform(1, model));
     w.timestep = Timestep::Fixed(2e-4);
     w.gravity = DVec3::new(0.0, 0.0, -9.81);
-    w.walls.push(Wall::mesh("terrain", FacetMesh::new(v, f).unwrap(), 0));
+    w.walls
+        .push(Wall::mesh("terrain", FacetMesh::new(v, f).unwrap(), 0));
     let r = 0.4;
     for (x, y) in [(10.3, 20.7), (500.5, 250.5), (999.1, 10.2), (321.0, 479.6)] {
-        w.balls.add(DVec3::new(x, y, z(x, y) + r - 1e-4), r, 2500.0, 0);
+        w.balls
+            .add(DVec3::new(x, y, z(x, y) + r - 1e-4), r, 2500.0, 0);
     }
     w.set_local_damping(0.7);
     // Spheres would roll down the gentle slopes; fix their rotation so they come to rest.
@@ -474,10 +476,20 @@ fn million_facet_terrain() {
     for b in 0..w.balls.len() {
         let s = w.wall_contacts().start[b] as usize;
         let e = w.wall_contacts().start[b + 1] as usize;
-        let active: Vec<_> = w.wall_contacts().entries[s..e].iter().filter(|c| c.hist.is_active()).collect();
-        assert!((1..=2).contains(&active.len()), "ball {b}: {} contacts", active.len());
+        let active: Vec<_> = w.wall_contacts().entries[s..e]
+            .iter()
+            .filter(|c| c.hist.is_active())
+            .collect();
+        assert!(
+            (1..=2).contains(&active.len()),
+            "ball {b}: {} contacts",
+            active.len()
+        );
         let mg = w.balls.mass[b] * 9.81;
         let total: DVec3 = active.iter().map(|c| c.force).sum();
-        assert!((total - DVec3::new(0.0, 0.0, -mg)).length() < 1e-4 * mg, "ball {b}: {total:?} vs {mg}");
+        assert!(
+            (total - DVec3::new(0.0, 0.0, -mg)).length() < 1e-4 * mg,
+            "ball {b}: {total:?} vs {mg}"
+        );
     }
 }
