@@ -379,7 +379,39 @@ impl<D: Dim> World<D> {
             e.hist = h;
             e.extra = x;
         }
-        r?;
+        // Report the timestep the run will use, not the zero of the priming evaluation.
+        r.map_err(|e| match e {
+            StepError::Overlap {
+                ball_id,
+                with,
+                ratio,
+                limit,
+                step,
+                time,
+                ..
+            } => StepError::Overlap {
+                ball_id,
+                with,
+                ratio,
+                limit,
+                step,
+                time,
+                dt,
+            },
+            StepError::NotFinite {
+                ball_id,
+                what,
+                step,
+                time,
+                ..
+            } => StepError::NotFinite {
+                ball_id,
+                what,
+                step,
+                time,
+                dt,
+            },
+        })?;
         self.primed = true;
         Ok(())
     }

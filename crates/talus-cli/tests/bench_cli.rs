@@ -1,0 +1,84 @@
+//! `talus bench collapse` prints the figures the side-by-side scripts read on its last lines,
+//! and refuses bad input with a message naming the file and line.
+
+use std::process::Command;
+
+fn write_column(path: &std::path::Path, with_velocity: bool) {
+    let mut s = String::from("# a small settled-looking column: x y z r [vx vy vz wx wy wz]\n");
+    for k in 0..300 {
+        let (i, j, l) = (k % 6, (k / 6) % 5, k / 30);
+        let (x, y, z) = (
+            0.0101 * i as f64 - 0.025,
+            0.0101 * j as f64 - 0.02,
+            0.005 + 0.0101 * l as f64,
+        );
+        if with_velocity {
+            s += &format!("{x} {y} {z} 0.005 0.1 0 -0.2 0 5 0\n");
+        } else {
+            s += &format!("{x} {y} {z} 0.005\n");
+        }
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn collapse_prints_ns_per_ball_step_and_kinetic_energy_last() {
+    let dir = std::env::temp_dir().join(format!("talus-bench-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (vel, walls) in [(false, None), (true, Some("0.05"))] {
+        let f = dir.join("col.xyz");
+        write_column(&f, vel);
+        let mut args = vec![
+            "bench",
+            "collapse",
+            "--input",
+            f.to_str().unwrap(),
+            "--steps",
+            "200",
+            "--threads",
+            "2",
+        ];
+        if let Some(hw) = walls {
+            args.extend(["--side-walls", hw]);
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8_lossy(&o.stdout);
+        let lines: Vec<&str> = out.lines().collect();
+        let n = lines.len();
+        let ns: f64 = lines[n - 2]
+            .strip_prefix("ns_per_ball_step ")
+            .unwrap()
+            .parse()
+            .unwrap();
+        let ke: f64 = lines[n - 1]
+            .strip_prefix("kinetic_energy_j ")
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(ns > 0.0 && ns.is_finite());
+        // Falling under gravity from rest (or moving), the column has kinetic energy.
+        assert!(ke > 0.0 && ke.is_finite(), "{out}");
+    }
+    // A malformed line is reported with file and line.
+    let bad = dir.join("bad.xyz");
+    std::fs::write(&bad, "0 0 0.005 0.005\n0 0 zero 0.005\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args([
+            "bench",
+            "collapse",
+            "--input",
+            bad.to_str().unwrap(),
+            "--steps",
+            "10",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.xyz") && err.contains("line 2"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
