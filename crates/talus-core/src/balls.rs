@@ -218,14 +218,12 @@ impl<D: Dim> Balls<D> {
 
     /// Translational kinetic energy Σ½mv² [J].
     pub fn kinetic_energy_translational(&self) -> f64 {
-        let idx: Vec<usize> = (0..self.len()).collect();
-        crate::math::det_sum(&idx, |&i| 0.5 * self.mass[i] * self.vel[i].norm2())
+        crate::math::det_sum_n(self.len(), |i| 0.5 * self.mass[i] * self.vel[i].norm2())
     }
 
     /// Rotational kinetic energy Σ½Iω² [J].
     pub fn kinetic_energy_rotational(&self) -> f64 {
-        let idx: Vec<usize> = (0..self.len()).collect();
-        crate::math::det_sum(&idx, |&i| 0.5 * self.inertia[i] * self.spin[i].norm2())
+        crate::math::det_sum_n(self.len(), |i| 0.5 * self.inertia[i] * self.spin[i].norm2())
     }
 }
 

@@ -527,11 +527,16 @@ impl Dim for D3 {
 /// Deterministic parallel sum: fixed-size chunks summed in parallel, partial sums added in
 /// order, so the result does not depend on the number of threads.
 pub fn det_sum<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
+    det_sum_n(items.len(), |i| f(&items[i]))
+}
+
+/// [`det_sum`] over the indices 0..n (same chunking, so the same bits).
+pub fn det_sum_n(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     use rayon::prelude::*;
     const CHUNK: usize = 4096;
-    let partial: Vec<f64> = items
-        .par_chunks(CHUNK)
-        .map(|c| c.iter().map(&f).sum::<f64>())
+    let partial: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
         .collect();
     partial.iter().sum()
 }

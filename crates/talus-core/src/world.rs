@@ -748,12 +748,11 @@ impl<D: Dim> World<D> {
     /// Energies of the current state. Strain energy and the ledger need `track_energy`.
     pub fn energy_report(&self) -> EnergyReport {
         let b = &self.balls;
-        let idx: Vec<usize> = (0..b.len()).collect();
         let g = self.gravity;
         EnergyReport {
             kinetic_translational: b.kinetic_energy_translational(),
             kinetic_rotational: b.kinetic_energy_rotational(),
-            gravitational: det_sum(&idx, |&i| -b.mass[i] * g.dot(b.pos[i])),
+            gravitational: crate::math::det_sum_n(b.len(), |i| -b.mass[i] * g.dot(b.pos[i])),
             strain: self.strain_energy,
             ledger: self.energy,
         }
