@@ -4,13 +4,18 @@
 use crate::balls::Balls;
 use crate::bonds::{bonded_pair, BreakEvent};
 use crate::contact::bond::Bond;
-use crate::contact::law::{evaluate, ContactHistory, PairState, BONDED};
+use crate::contact::law::{evaluate, ContactExtra, ContactHistory, PairState, BONDED};
 use crate::contact::ContactTable;
-use crate::detect::{BallContacts, PairForce, WallContact, WallContacts, STATE_HIST, STATE_OUT};
+use crate::detect::{
+    BallContacts, PairForce, WallContact, WallContacts, FORCE_BLOCK, STATE_HIST, STATE_OUT,
+};
 use crate::math::{Dim, Feature, Vector};
 use crate::shared::SharedMut;
 use crate::walls::Wall;
+use linear::{linear_force, LinearTable};
 use rayon::prelude::*;
+
+mod linear;
 
 /// Energies of one cycle (only filled when energy tracking is on) [J].
 #[derive(Clone, Copy, Debug, Default)]
@@ -51,9 +56,50 @@ pub(crate) struct ForceParams<'a, D: Dim> {
     pub overlap_limit: f64,
 }
 
-/// Ball–ball pass, in parallel over the first ball i of each pair (pairs are sorted by i):
-/// ball i's share is summed in pair order into `force`/`moment`/`force_mag`; ball j's share
-/// is written per pair for the gather.
+/// What the pair loop knows of one touching (or evaluated) pair before the law runs.
+pub(crate) struct Geom<D: Dim> {
+    /// Centre of ball i.
+    pub pi: D::Vector,
+    pub n: D::Vector,
+    pub gap: f64,
+    pub ri: f64,
+    pub rj: f64,
+    /// Contact point relative to the centre of i.
+    pub ai: D::Vector,
+    /// Velocity of j relative to i at the contact point.
+    pub vc: D::Vector,
+}
+
+/// What the law reads of a ball, packed into one cache line: gathered for ball j of every
+/// touching pair, where separate arrays would cost a cache miss each.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Kin<D: Dim> {
+    pub vel: D::Vector,
+    pub spin: D::Ang,
+    pub mass: f64,
+    pub material: u16,
+}
+
+impl<D: Dim> Default for Kin<D> {
+    fn default() -> Self {
+        Kin {
+            vel: D::Vector::ZERO,
+            spin: D::Ang::ZERO,
+            mass: 0.0,
+            material: 0,
+        }
+    }
+}
+
+/// Ball–ball pass, in parallel over fixed blocks of [`FORCE_BLOCK`] balls (pairs are sorted by
+/// their first ball i, and i < j). A block's task owns the force, moment and Σ|F| of its
+/// balls: it adds both shares of a pair whose balls are both in the block, in pair order,
+/// and writes ball j's share to `out` when j lies in a later block, for the gather. The
+/// blocks do not depend on the thread count, so neither does any sum.
+///
+/// With `general` false, a model table that is linear throughout, no bonds and no energy
+/// tracking run the specialised linear law ([`linear`]), which gives the same bits faster.
 pub(crate) fn pair_pass<D: Dim>(
     balls: &mut Balls<D>,
     c: &mut BallContacts<D>,
@@ -61,6 +107,8 @@ pub(crate) fn pair_pass<D: Dim>(
     p: &ForceParams<D>,
     energies: &mut Vec<[f64; 3]>,
     xr: &mut Vec<(D::Vector, f64)>,
+    kin: &mut Vec<Kin<D>>,
+    general: bool,
 ) -> (OverlapWatch, Vec<BreakEvent<D>>) {
     // Centre and radius side by side: the far-pair test then reads one cache line per ball.
     xr.resize(balls.len(), (D::Vector::ZERO, 0.0));
@@ -68,40 +116,172 @@ pub(crate) fn pair_pass<D: Dim>(
         .zip(balls.pos.par_iter().zip(balls.radius.par_iter()))
         .with_min_len(4096)
         .for_each(|(o, (x, r))| *o = (*x, *r));
-    let xr = &*xr;
-    let nb = balls.len();
-    let dt = p.dt;
-    let energy = p.energy;
-    if energy {
+    kin.resize(balls.len(), Kin::default());
+    kin.par_iter_mut()
+        .enumerate()
+        .with_min_len(4096)
+        .for_each(|(b, o)| {
+            *o = Kin {
+                vel: balls.vel[b],
+                spin: balls.spin[b],
+                mass: balls.mass[b],
+                material: balls.material[b],
+            }
+        });
+    if p.energy {
         energies.resize(c.i.len(), [0.0; 3]);
     }
-    let en = SharedMut::new(energies.as_mut_slice());
-    let hist = SharedMut::new(c.hist.as_mut_slice());
-    let extra = SharedMut::new(c.extra.as_mut_slice());
-    let out = SharedMut::new(c.out.as_mut_slice());
-    let state = SharedMut::new(c.state.as_mut_slice());
-    let sbond = SharedMut::new(bonds);
+    let fast = if general || p.energy || !bonds.is_empty() {
+        None
+    } else {
+        LinearTable::new(p.models)
+    };
     let mut force = std::mem::take(&mut balls.force);
     let mut moment = std::mem::take(&mut balls.moment);
     let mut fmag = std::mem::take(&mut balls.force_mag);
-    let sf = SharedMut::new(&mut force);
-    let sm = SharedMut::new(&mut moment);
-    let smag = SharedMut::new(&mut fmag);
-    let b = &*balls;
-    let (vel, spin, mass, mat) = (&b.vel, &b.spin, &b.mass, &b.material);
-    let (cj, start) = (&c.j, &c.start);
-    const BLOCK: usize = 512;
-    let watch = (0..nb.div_ceil(BLOCK))
+    let dt = p.dt;
+    let v = Views {
+        xr,
+        kin,
+        cj: &c.j,
+        start: &c.start,
+        hist: SharedMut::new(c.hist.as_mut_slice()),
+        extra: SharedMut::new(c.extra.as_mut_slice()),
+        out: SharedMut::new(c.out.as_mut_slice()),
+        xslot: &c.xslot,
+        state: SharedMut::new(c.state.as_mut_slice()),
+        en: SharedMut::new(energies.as_mut_slice()),
+        force: SharedMut::new(&mut force),
+        moment: SharedMut::new(&mut moment),
+        mag: SharedMut::new(&mut fmag),
+        overlap_limit: p.overlap_limit,
+        energy: p.energy,
+    };
+    let r = if let Some(t) = fast {
+        let law = |a: &Kin<D>, b: &Kin<D>, g: &Geom<D>, h: &mut ContactHistory<D>| {
+            let l = t.get(a.material, b.material);
+            let spin_n = 0.5 * D::twist(a.spin + b.spin, g.n);
+            let mass = || a.mass * b.mass / (a.mass + b.mass);
+            let f = linear_force::<D>(l, g.n, g.gap, g.ri, g.rj, g.vc, spin_n, mass, h, dt);
+            (f, D::Ang::ZERO)
+        };
+        let law = |a: &Kin<D>, b: &Kin<D>, g: &Geom<D>, h: &mut _, _: &mut _, _: &mut _, _: &mut _| {
+            law(a, b, g, h)
+        };
+        if p.magnitudes {
+            block_pass::<D, _, false, true>(&v, &law)
+        } else {
+            block_pass::<D, _, false, false>(&v, &law)
+        }
+    } else {
+        let sbond = SharedMut::new(bonds);
+        let law = |a: &Kin<D>,
+                   b: &Kin<D>,
+                   g: &Geom<D>,
+                   h: &mut ContactHistory<D>,
+                   x: &mut ContactExtra<D>,
+                   breaks: &mut Vec<BreakEvent<D>>,
+                   e: &mut [f64; 3]| {
+            let (wi, wj) = (a.spin, b.spin);
+            let ps = PairState::<D> {
+                n: g.n,
+                gap: g.gap,
+                r1: g.ri,
+                r2: g.rj,
+                mass: a.mass * b.mass / (a.mass + b.mass),
+                vc: g.vc,
+                dw: wj - wi,
+                spin_n: 0.5 * D::twist(wi + wj, g.n),
+            };
+            let m = p.models.get(a.material, b.material);
+            let r = if h.is_bonded() {
+                // SAFETY: a bond record belongs to exactly one pair.
+                let bd = unsafe { sbond.get(x.bond as usize) };
+                bonded_pair(m, &ps, h, x, bd, dt, p.energy, g.pi + g.ai, breaks)
+            } else {
+                evaluate(m, &ps, h, x, dt, p.energy)
+            };
+            *e = [r.e_slip, r.e_dash, r.e_strain];
+            (r.f, r.m)
+        };
+        if p.magnitudes {
+            block_pass::<D, _, true, true>(&v, &law)
+        } else {
+            block_pass::<D, _, true, false>(&v, &law)
+        }
+    };
+    balls.force = force;
+    balls.moment = moment;
+    balls.force_mag = fmag;
+    r
+}
+
+/// The arrays the pair loop reads and writes.
+struct Views<'a, D: Dim> {
+    xr: &'a [(D::Vector, f64)],
+    kin: &'a [Kin<D>],
+    cj: &'a [u32],
+    start: &'a [u32],
+    hist: SharedMut<ContactHistory<D>>,
+    extra: SharedMut<ContactExtra<D>>,
+    out: SharedMut<PairForce<D>>,
+    xslot: &'a [u32],
+    state: SharedMut<u8>,
+    en: SharedMut<[f64; 3]>,
+    force: SharedMut<D::Vector>,
+    moment: SharedMut<D::Ang>,
+    mag: SharedMut<f64>,
+    overlap_limit: f64,
+    energy: bool,
+}
+
+/// The pair loop. `GENERAL`: bonded pairs and energy tracking may be present (far pairs can
+/// still need the law); `MAG`: accumulate Σ|F| per ball.
+fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(
+    v: &Views<D>,
+    law: &L,
+) -> (OverlapWatch, Vec<BreakEvent<D>>)
+where
+    L: Fn(
+            &Kin<D>,
+            &Kin<D>,
+            &Geom<D>,
+            &mut ContactHistory<D>,
+            &mut ContactExtra<D>,
+            &mut Vec<BreakEvent<D>>,
+            &mut [f64; 3],
+        ) -> (D::Vector, D::Ang)
+        + Sync,
+{
+    let nb = v.xr.len();
+    let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
+    let energy = GENERAL && v.energy;
+    (0..nb.div_ceil(FORCE_BLOCK))
         .into_par_iter()
         .map(|blk| {
+            let base = blk * FORCE_BLOCK;
+            let end = ((blk + 1) * FORCE_BLOCK).min(nb);
+            // SAFETY: balls base..end belong to this task alone.
+            let (fb, mb, gb) = unsafe {
+                (
+                    v.force.range(base, end),
+                    v.moment.range(base, end),
+                    v.mag.range(base, end),
+                )
+            };
+            fb.fill(D::Vector::ZERO);
+            mb.fill(D::Ang::ZERO);
+            if MAG {
+                gb.fill(0.0);
+            }
             let mut watch = OverlapWatch::default();
             let mut breaks = Vec::new();
-            for i in blk * BLOCK..((blk + 1) * BLOCK).min(nb) {
+            for i in base..end {
                 let (pi, ri) = xr[i];
-                let (vi, wi, mi, mati) = (vel[i], spin[i], mass[i], mat[i]);
-                let mut fi = D::Vector::ZERO;
-                let mut ti = D::Ang::ZERO;
-                let mut mag = 0.0;
+                let ki = &kin[i];
+                let mut fi = fb[i - base];
+                let mut ti = mb[i - base];
+                let mut mag = if MAG { gb[i - base] } else { 0.0 };
                 for k in start[i] as usize..start[i + 1] as usize {
                     let j = cj[k] as usize;
                     let (pj, rj) = xr[j];
@@ -109,74 +289,83 @@ pub(crate) fn pair_pass<D: Dim>(
                     let d2 = d.norm2();
                     let rs = ri + rj;
                     // SAFETY: pair k belongs to ball i's range only.
-                    let st = unsafe { state.get(k) };
-                    // A contact that was active goes through `evaluate` once more as it opens, so
-                    // that the energy ledger books the second half of its last dashpot force.
-                    let opening =
-                        energy && d2 >= rs * rs && *st != 0 && unsafe { hist.get(k) }.is_active();
-                    // A bonded pair is evaluated every cycle whatever its gap.
-                    let bonded = *st != 0 && unsafe { hist.get(k) }.is_bonded();
-                    if d2 >= rs * rs && !opening && !bonded {
-                        // Far pair: touch only the state byte unless something must be forgotten.
-                        if *st != 0 {
-                            let h = unsafe { hist.get(k) };
-                            *h = ContactHistory {
-                                fs: D::Vector::ZERO,
-                                flags: h.flags & BONDED,
-                            };
-                            *st = if h.is_fresh() { 0 } else { STATE_HIST };
+                    let st = unsafe { v.state.get(k) };
+                    if d2 >= rs * rs {
+                        // A bonded pair is evaluated every cycle whatever its gap; an active
+                        // contact goes through the law once more as it opens, so that the
+                        // energy ledger books the second half of its last dashpot force.
+                        let keep = GENERAL && *st != 0 && {
+                            let h = unsafe { v.hist.get(k) };
+                            h.is_bonded() || (energy && h.is_active())
+                        };
+                        if !keep {
+                            // Far pair: touch only the state byte unless something must be
+                            // forgotten.
+                            if *st != 0 {
+                                if *st & STATE_OUT != 0 {
+                                    // SAFETY: a slot belongs to exactly one pair.
+                                    unsafe { *v.out.get(v.xslot[k] as usize) = PairForce::default() };
+                                }
+                                let h = unsafe { v.hist.get(k) };
+                                *h = ContactHistory {
+                                    fs: D::Vector::ZERO,
+                                    flags: h.flags & BONDED,
+                                };
+                                *st = if h.is_fresh() { 0 } else { STATE_HIST };
+                            }
+                            if energy {
+                                unsafe { *v.en.get(k) = [0.0; 3] };
+                            }
+                            continue;
                         }
-                        if energy {
-                            unsafe { *en.get(k) = [0.0; 3] };
-                        }
-                        continue;
                     }
-                    let (h, x, o) = unsafe { (hist.get(k), extra.get(k), out.get(k)) };
+                    let (h, x) = unsafe { (v.hist.get(k), v.extra.get(k)) };
                     let dist = d2.sqrt();
                     let n = if dist > 0.0 {
-                        d / dist
+                        d * (1.0 / dist)
                     } else {
                         D::Vector::from3([1.0, 0.0, 0.0])
                     };
                     let gap = dist - rs;
                     let ai = n * (ri + 0.5 * gap);
                     let aj = n * (-(rj + 0.5 * gap));
-                    let vc = (vel[j] + D::cross_av(spin[j], aj)) - (vi + D::cross_av(wi, ai));
-                    let mj = mass[j];
-                    let ps = PairState::<D> {
+                    let kj = &kin[j];
+                    let vc =
+                        (kj.vel + D::cross_av(kj.spin, aj)) - (ki.vel + D::cross_av(ki.spin, ai));
+                    let g = Geom {
+                        pi,
                         n,
                         gap,
-                        r1: ri,
-                        r2: rj,
-                        mass: mi * mj / (mi + mj),
+                        ri,
+                        rj,
+                        ai,
                         vc,
-                        dw: spin[j] - wi,
-                        spin_n: 0.5 * D::twist(wi + spin[j], n),
                     };
-                    let m = p.models.get(mati, mat[j]);
-                    let r = if bonded {
-                        // SAFETY: a bond record belongs to exactly one pair.
-                        let bd = unsafe { sbond.get(x.bond as usize) };
-                        bonded_pair(m, &ps, h, x, bd, dt, energy, pi + ai, &mut breaks)
+                    let mut e = [0.0; 3];
+                    let (f, m) = law(ki, kj, &g, h, x, &mut breaks, &mut e);
+                    let tj = D::cross_vv(aj, f) + m;
+                    fi -= f;
+                    ti += D::cross_vv(ai, -f) - m;
+                    let fnorm = if MAG { f.norm() } else { 0.0 };
+                    mag += fnorm;
+                    let hs = if h.is_fresh() { 0 } else { STATE_HIST };
+                    if j < end {
+                        fb[j - base] += f;
+                        mb[j - base] += tj;
+                        if MAG {
+                            gb[j - base] += fnorm;
+                        }
+                        *st = hs;
                     } else {
-                        evaluate(m, &ps, h, x, dt, energy)
-                    };
-                    *o = PairForce {
-                        f: r.f,
-                        tj: D::cross_vv(aj, r.f) + r.m,
-                    };
-                    *st = STATE_OUT | if h.is_fresh() { 0 } else { STATE_HIST };
-                    fi -= r.f;
-                    ti += D::cross_vv(ai, -r.f) - r.m;
-                    if p.magnitudes {
-                        mag += r.f.norm();
+                        unsafe { *v.out.get(v.xslot[k] as usize) = PairForce { f, tj } };
+                        *st = STATE_OUT | hs;
                     }
                     if energy {
-                        unsafe { *en.get(k) = [r.e_slip, r.e_dash, r.e_strain] };
+                        unsafe { *v.en.get(k) = e };
                     }
                     // Compare without dividing; the ratio is formed only for offenders.
                     let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
-                    if -gap > p.overlap_limit * rr {
+                    if -gap > v.overlap_limit * rr {
                         let ratio = -gap / rr;
                         if ratio > watch.ratio {
                             watch = OverlapWatch {
@@ -187,11 +376,10 @@ pub(crate) fn pair_pass<D: Dim>(
                         }
                     }
                 }
-                // SAFETY: index i is written only by this task.
-                unsafe {
-                    *sf.get(i) = fi;
-                    *sm.get(i) = ti;
-                    *smag.get(i) = mag;
+                fb[i - base] = fi;
+                mb[i - base] = ti;
+                if MAG {
+                    gb[i - base] = mag;
                 }
             }
             (watch, breaks)
@@ -203,11 +391,7 @@ pub(crate) fn pair_pass<D: Dim>(
                 ea.extend(eb);
                 (worse(wa, wb), ea)
             },
-        );
-    balls.force = force;
-    balls.moment = moment;
-    balls.force_mag = fmag;
-    watch
+        )
 }
 
 /// One ball's wall contacts for this cycle, with one contact per shared edge or vertex.
@@ -450,11 +634,8 @@ pub(crate) fn gather<D: Dim>(
             for b in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
                 // SAFETY (all accesses through the views): index b belongs to this task.
                 let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
-                for &k in &c.jentries[c.jstart[b] as usize..c.jstart[b + 1] as usize] {
-                    if c.state[k as usize] & STATE_OUT == 0 {
-                        continue;
-                    }
-                    let o = &c.out[k as usize];
+                // Shares from pairs whose first ball lies in an earlier block, in pair order.
+                for o in &c.out[c.xstart[b] as usize..c.xstart[b + 1] as usize] {
                     f += o.f;
                     m += o.tj;
                     if p.magnitudes {

@@ -136,6 +136,10 @@ pub struct World<D: Dim> {
     /// Accumulate the force magnitudes that the unbalanced-force ratios need (a square
     /// root per contact); `solve` switches it on for its own cycles.
     pub track_ratios: bool,
+    /// Always run the composed contact law, never its specialised linear form (which gives
+    /// the same bits; this switch exists to check that).
+    #[serde(skip)]
+    pub composed_law_only: bool,
     pub energy: EnergyLedger,
     #[serde(skip)]
     pub timers: StageTimers,
@@ -157,6 +161,8 @@ pub struct World<D: Dim> {
     ball_energy: Vec<[f64; 5]>,
     #[serde(skip)]
     xr: Vec<(D::Vector, f64)>,
+    #[serde(skip)]
+    kin: Vec<crate::forces::Kin<D>>,
 }
 
 impl<D: Dim> World<D> {
@@ -174,6 +180,7 @@ impl<D: Dim> World<D> {
             max_overlap_ratio: 0.5,
             track_energy: false,
             track_ratios: true,
+            composed_law_only: false,
             energy: EnergyLedger::default(),
             timers: StageTimers::default(),
             rebuilds: 0,
@@ -187,6 +194,7 @@ impl<D: Dim> World<D> {
             pair_energy: vec![],
             ball_energy: vec![],
             xr: vec![],
+            kin: vec![],
         }
     }
 
@@ -293,6 +301,8 @@ impl<D: Dim> World<D> {
             &params,
             &mut self.pair_energy,
             &mut self.xr,
+            &mut self.kin,
+            self.composed_law_only,
         );
         if !breaks.is_empty() {
             self.bonds.record(&breaks, self.time);

@@ -30,14 +30,19 @@ pub struct BallContacts<D: Dim> {
     pub hist: Vec<ContactHistory<D>>,
     /// Cold per-pair state (rolling moment, incremental normal force, bond index).
     pub extra: Vec<ContactExtra<D>>,
+    /// Ball j's share of each pair that reaches into a later force block, by slot: the
+    /// slots of ball b are `xstart[b]..xstart[b+1]`, in pair order. A slot holds zero while
+    /// its pair does not touch.
     pub(crate) out: Vec<PairForce<D>>,
+    /// Per pair: its slot in `out`, or `u32::MAX` for a pair inside one block.
+    pub(crate) xslot: Vec<u32>,
     /// Compact per-pair state read on the hot path: [`STATE_OUT`], [`STATE_HIST`].
     pub(crate) state: Vec<u8>,
     /// Per ball b: pairs `start[b]..start[b+1]` have i = b (the list is sorted by i).
     pub(crate) start: Vec<u32>,
-    /// Per ball b: `jentries[jstart[b]..jstart[b+1]]` are the pairs with j = b, in order.
-    pub(crate) jstart: Vec<u32>,
-    pub(crate) jentries: Vec<u32>,
+    /// Per ball b: slots `xstart[b]..xstart[b+1]` of `out` are the pairs with j = b whose
+    /// first ball lies in an earlier force block (see [`FORCE_BLOCK`]).
+    pub(crate) xstart: Vec<u32>,
 }
 
 /// One ball–facet contact candidate.
@@ -62,7 +67,12 @@ pub struct WallContacts<D: Dim> {
     pub entries: Vec<WallContact<D>>,
 }
 
-/// `out[k]` holds this cycle's force.
+/// Balls per task of the force pass. A block's task adds both shares of the pairs inside it;
+/// pairs reaching into a later block leave ball j's share for the gather. Fixed, so that
+/// sums do not depend on the thread count.
+pub const FORCE_BLOCK: usize = 1024;
+
+/// The pair's `out` slot holds this cycle's force.
 pub const STATE_OUT: u8 = 1;
 /// `hist[k]` holds something (not a fresh history).
 pub const STATE_HIST: u8 = 2;
@@ -154,7 +164,6 @@ impl<D: Dim> BallContacts<D> {
         self.j = nj;
         self.hist = nh;
         self.extra = nx;
-        self.out = vec![PairForce::default(); self.i.len()];
         self.state = self
             .hist
             .iter()
@@ -165,25 +174,30 @@ impl<D: Dim> BallContacts<D> {
 
     fn build_csr(&mut self, nballs: usize) {
         let mut istart = vec![0u32; nballs + 1];
-        let mut jstart = vec![0u32; nballs + 1];
-        for k in 0..self.i.len() {
-            istart[self.i[k] as usize + 1] += 1;
-            jstart[self.j[k] as usize + 1] += 1;
+        let mut xstart = vec![0u32; nballs + 1];
+        let cross = |i: u32, j: u32| i as usize / FORCE_BLOCK != j as usize / FORCE_BLOCK;
+        for (&i, &j) in self.i.iter().zip(&self.j) {
+            istart[i as usize + 1] += 1;
+            if cross(i, j) {
+                xstart[j as usize + 1] += 1;
+            }
         }
         for b in 0..nballs {
             istart[b + 1] += istart[b];
-            jstart[b + 1] += jstart[b];
+            xstart[b + 1] += xstart[b];
         }
-        let mut fill = jstart.clone();
-        let mut jentries = vec![0u32; self.i.len()];
-        for k in 0..self.i.len() {
-            let b = self.j[k] as usize;
-            jentries[fill[b] as usize] = k as u32;
-            fill[b] += 1;
+        let mut fill = xstart.clone();
+        let mut xslot = vec![u32::MAX; self.i.len()];
+        for (k, (&i, &j)) in self.i.iter().zip(&self.j).enumerate() {
+            if cross(i, j) {
+                xslot[k] = fill[j as usize];
+                fill[j as usize] += 1;
+            }
         }
+        self.out = vec![PairForce::default(); xstart[nballs] as usize];
+        self.xslot = xslot;
         self.start = istart;
-        self.jstart = jstart;
-        self.jentries = jentries;
+        self.xstart = xstart;
     }
 
     /// Renumber balls after a permutation or deletion: `map[old] = Some(new)`. Pairs that lose
@@ -201,7 +215,6 @@ impl<D: Dim> BallContacts<D> {
         self.j = v.iter().map(|x| x.1).collect();
         self.hist = v.iter().map(|x| x.2).collect();
         self.extra = v.iter().map(|x| x.3).collect();
-        self.out = vec![PairForce::default(); self.i.len()];
         self.state = self
             .hist
             .iter()
@@ -212,6 +225,11 @@ impl<D: Dim> BallContacts<D> {
 
     pub fn len(&self) -> usize {
         self.i.len()
+    }
+    /// Pairs whose balls lie in different force blocks (their second share goes through the
+    /// gather).
+    pub fn cross_block_pairs(&self) -> usize {
+        self.out.len()
     }
     pub fn is_empty(&self) -> bool {
         self.i.is_empty()
