@@ -123,7 +123,10 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     println!("threads {}", a.threads);
     println!("rebuilds {rebuilds}");
     println!("pairs {}", w.ball_contacts().len());
-    println!("cross_block_pairs {}", w.ball_contacts().cross_block_pairs());
+    println!(
+        "cross_block_pairs {}",
+        w.ball_contacts().cross_block_pairs()
+    );
     println!(
         "contacts_active {}",
         w.ball_contacts()

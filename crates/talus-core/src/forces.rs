@@ -54,6 +54,9 @@ pub(crate) struct ForceParams<'a, D: Dim> {
     pub magnitudes: bool,
     /// Overlap (fraction of the smaller radius) above which the watch records a ball.
     pub overlap_limit: f64,
+    /// Half step of the second kick that the gather applies after the accelerations [s]
+    /// (0: none).
+    pub kick: f64,
 }
 
 /// What the pair loop knows of one touching (or evaluated) pair before the law runs.
@@ -157,52 +160,19 @@ pub(crate) fn pair_pass<D: Dim>(
         overlap_limit: p.overlap_limit,
         energy: p.energy,
     };
-    let r = if let Some(t) = fast {
-        let law = |a: &Kin<D>, b: &Kin<D>, g: &Geom<D>, h: &mut ContactHistory<D>| {
-            let l = t.get(a.material, b.material);
-            let spin_n = 0.5 * D::twist(a.spin + b.spin, g.n);
-            let mass = || a.mass * b.mass / (a.mass + b.mass);
-            let f = linear_force::<D>(l, g.n, g.gap, g.ri, g.rj, g.vc, spin_n, mass, h, dt);
-            (f, D::Ang::ZERO)
-        };
-        let law = |a: &Kin<D>, b: &Kin<D>, g: &Geom<D>, h: &mut _, _: &mut _, _: &mut _, _: &mut _| {
-            law(a, b, g, h)
-        };
+    let r = if let Some(t) = fast.as_ref() {
+        let law = Specialised { table: t, dt };
         if p.magnitudes {
             block_pass::<D, _, false, true>(&v, &law)
         } else {
             block_pass::<D, _, false, false>(&v, &law)
         }
     } else {
-        let sbond = SharedMut::new(bonds);
-        let law = |a: &Kin<D>,
-                   b: &Kin<D>,
-                   g: &Geom<D>,
-                   h: &mut ContactHistory<D>,
-                   x: &mut ContactExtra<D>,
-                   breaks: &mut Vec<BreakEvent<D>>,
-                   e: &mut [f64; 3]| {
-            let (wi, wj) = (a.spin, b.spin);
-            let ps = PairState::<D> {
-                n: g.n,
-                gap: g.gap,
-                r1: g.ri,
-                r2: g.rj,
-                mass: a.mass * b.mass / (a.mass + b.mass),
-                vc: g.vc,
-                dw: wj - wi,
-                spin_n: 0.5 * D::twist(wi + wj, g.n),
-            };
-            let m = p.models.get(a.material, b.material);
-            let r = if h.is_bonded() {
-                // SAFETY: a bond record belongs to exactly one pair.
-                let bd = unsafe { sbond.get(x.bond as usize) };
-                bonded_pair(m, &ps, h, x, bd, dt, p.energy, g.pi + g.ai, breaks)
-            } else {
-                evaluate(m, &ps, h, x, dt, p.energy)
-            };
-            *e = [r.e_slip, r.e_dash, r.e_strain];
-            (r.f, r.m)
+        let law = Composed {
+            models: p.models,
+            bonds: SharedMut::new(bonds),
+            dt,
+            energy: p.energy,
         };
         if p.magnitudes {
             block_pass::<D, _, true, true>(&v, &law)
@@ -214,6 +184,92 @@ pub(crate) fn pair_pass<D: Dim>(
     balls.moment = moment;
     balls.force_mag = fmag;
     r
+}
+
+/// The contact law as the pair loop calls it: force on j and internal moment on j for one
+/// evaluated pair; `e` receives (slip, dashpot, strain) energies when they are tracked.
+trait PairLaw<D: Dim>: Sync {
+    #[allow(clippy::too_many_arguments)]
+    fn eval(
+        &self,
+        a: &Kin<D>,
+        b: &Kin<D>,
+        g: &Geom<D>,
+        h: &mut ContactHistory<D>,
+        x: &mut ContactExtra<D>,
+        breaks: &mut Vec<BreakEvent<D>>,
+        e: &mut [f64; 3],
+    ) -> (D::Vector, D::Ang);
+}
+
+/// The specialised linear law ([`linear`]).
+struct Specialised<'a> {
+    table: &'a LinearTable,
+    dt: f64,
+}
+
+impl<D: Dim> PairLaw<D> for Specialised<'_> {
+    #[inline(always)]
+    fn eval(
+        &self,
+        a: &Kin<D>,
+        b: &Kin<D>,
+        g: &Geom<D>,
+        h: &mut ContactHistory<D>,
+        _: &mut ContactExtra<D>,
+        _: &mut Vec<BreakEvent<D>>,
+        _: &mut [f64; 3],
+    ) -> (D::Vector, D::Ang) {
+        let l = self.table.get(a.material, b.material);
+        let spin_n = 0.5 * D::twist(a.spin + b.spin, g.n);
+        let mass = || a.mass * b.mass / (a.mass + b.mass);
+        let f = linear_force::<D>(l, g.n, g.gap, g.ri, g.rj, g.vc, spin_n, mass, h, self.dt);
+        (f, D::Ang::ZERO)
+    }
+}
+
+/// The composed law, with bonds and energy tracking.
+struct Composed<'a, D: Dim> {
+    models: &'a ContactTable,
+    bonds: SharedMut<Bond<D>>,
+    dt: f64,
+    energy: bool,
+}
+
+impl<D: Dim> PairLaw<D> for Composed<'_, D> {
+    #[inline]
+    fn eval(
+        &self,
+        a: &Kin<D>,
+        b: &Kin<D>,
+        g: &Geom<D>,
+        h: &mut ContactHistory<D>,
+        x: &mut ContactExtra<D>,
+        breaks: &mut Vec<BreakEvent<D>>,
+        e: &mut [f64; 3],
+    ) -> (D::Vector, D::Ang) {
+        let (wi, wj) = (a.spin, b.spin);
+        let ps = PairState::<D> {
+            n: g.n,
+            gap: g.gap,
+            r1: g.ri,
+            r2: g.rj,
+            mass: a.mass * b.mass / (a.mass + b.mass),
+            vc: g.vc,
+            dw: wj - wi,
+            spin_n: 0.5 * D::twist(wi + wj, g.n),
+        };
+        let m = self.models.get(a.material, b.material);
+        let r = if h.is_bonded() {
+            // SAFETY: a bond record belongs to exactly one pair.
+            let bd = unsafe { self.bonds.get(x.bond as usize) };
+            bonded_pair(m, &ps, h, x, bd, self.dt, self.energy, g.pi + g.ai, breaks)
+        } else {
+            evaluate(m, &ps, h, x, self.dt, self.energy)
+        };
+        *e = [r.e_slip, r.e_dash, r.e_strain];
+        (r.f, r.m)
+    }
 }
 
 /// The arrays the pair loop reads and writes.
@@ -242,16 +298,7 @@ fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(
     law: &L,
 ) -> (OverlapWatch, Vec<BreakEvent<D>>)
 where
-    L: Fn(
-            &Kin<D>,
-            &Kin<D>,
-            &Geom<D>,
-            &mut ContactHistory<D>,
-            &mut ContactExtra<D>,
-            &mut Vec<BreakEvent<D>>,
-            &mut [f64; 3],
-        ) -> (D::Vector, D::Ang)
-        + Sync,
+    L: PairLaw<D>,
 {
     let nb = v.xr.len();
     let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
@@ -304,7 +351,9 @@ where
                             if *st != 0 {
                                 if *st & STATE_OUT != 0 {
                                     // SAFETY: a slot belongs to exactly one pair.
-                                    unsafe { *v.out.get(v.xslot[k] as usize) = PairForce::default() };
+                                    unsafe {
+                                        *v.out.get(v.xslot[k] as usize) = PairForce::default()
+                                    };
                                 }
                                 let h = unsafe { v.hist.get(k) };
                                 *h = ContactHistory {
@@ -342,7 +391,7 @@ where
                         vc,
                     };
                     let mut e = [0.0; 3];
-                    let (f, m) = law(ki, kj, &g, h, x, &mut breaks, &mut e);
+                    let (f, m) = law.eval(ki, kj, &g, h, x, &mut breaks, &mut e);
                     let tj = D::cross_vv(aj, f) + m;
                     fi -= f;
                     ti += D::cross_vv(ai, -f) - m;
@@ -394,13 +443,23 @@ where
         )
 }
 
+/// What the wall contacts read of their ball.
+struct BallNow<D: Dim> {
+    x: D::Vector,
+    r: f64,
+    m: f64,
+    v: D::Vector,
+    w: D::Ang,
+    mat: u16,
+}
+
 /// One ball's wall contacts for this cycle, with one contact per shared edge or vertex.
 /// Returns (force, moment) on the ball and writes per-entry wall forces.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn ball_wall_contacts<D: Dim>(
     b: usize,
-    balls: &Balls<D>,
+    balls: &BallNow<D>,
     walls: &[Wall<D>],
     entries: &mut [WallContact<D>],
     p: &ForceParams<D>,
@@ -425,7 +484,7 @@ fn ball_wall_contacts<D: Dim>(
 #[allow(clippy::too_many_arguments)]
 fn wall_core<D: Dim>(
     b: usize,
-    balls: &Balls<D>,
+    ball: &BallNow<D>,
     walls: &[Wall<D>],
     entries: &mut [WallContact<D>],
     p: &ForceParams<D>,
@@ -436,8 +495,8 @@ fn wall_core<D: Dim>(
 ) -> (D::Vector, D::Ang) {
     let mut f_ball = D::Vector::ZERO;
     let mut m_ball = D::Ang::ZERO;
-    let x = balls.pos[b];
-    let r = balls.radius[b];
+    let x = ball.x;
+    let r = ball.r;
     let ne = entries.len();
     for k in 0..ne {
         let e = &entries[k];
@@ -518,7 +577,7 @@ fn wall_core<D: Dim>(
             }
         }
     }
-    let m_b = balls.mass[b];
+    let m_b = ball.m;
     for k in 0..entries.len() {
         let e = &mut entries[k];
         // An active contact that has just opened (out of reach, not hidden by another
@@ -543,7 +602,7 @@ fn wall_core<D: Dim>(
             D::Vector::from3([0.0, 0.0, -1.0])
         };
         let a = cp - x;
-        let vb = balls.vel[b] + D::cross_av(balls.spin[b], a);
+        let vb = ball.v + D::cross_av(ball.w, a);
         // Velocity of the wall's material point that is at cp now (t + Δt), taken at mid-step
         // t + ½Δt like the ball's velocity: for a spinning wall that point was at
         // cp − ½Δt ω×(cp − c), so subtract ½Δt ω×(ω×(cp − c)). Without this the relative
@@ -561,10 +620,10 @@ fn wall_core<D: Dim>(
             r2: f64::INFINITY,
             mass: m_b,
             vc: vw - vb,
-            dw: wall.spin_now - balls.spin[b],
-            spin_n: 0.5 * D::twist(balls.spin[b] + wall.spin_now, n),
+            dw: wall.spin_now - ball.w,
+            spin_n: 0.5 * D::twist(ball.w + wall.spin_now, n),
         };
-        let model = p.models.get(balls.material[b], wall.material);
+        let model = p.models.get(ball.mat, wall.material);
         let o = evaluate(model, &ps, &mut e.hist, &mut e.extra, p.dt, p.energy);
         if opening {
             en[1] += o.e_dash;
@@ -596,8 +655,10 @@ fn wall_core<D: Dim>(
 }
 
 /// Gather: per ball, in a fixed order, sum pair outputs and wall contacts, add body forces and
-/// apply local damping, giving the damped accelerations. Returns the worst wall overlap and
-/// (when tracking) per-ball energies.
+/// apply local damping, giving the damped accelerations; then, with `p.kick` > 0, the second
+/// half kick v += a·kick (fused here to spare a pass over the balls). Returns the worst wall
+/// overlap and the first ball whose position or velocities are not finite, and (when
+/// tracking) fills per-ball energies.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gather<D: Dim>(
     balls: &mut Balls<D>,
@@ -606,7 +667,7 @@ pub(crate) fn gather<D: Dim>(
     walls: &[Wall<D>],
     p: &ForceParams<D>,
     ball_energy: &mut Vec<[f64; 5]>,
-) -> OverlapWatch {
+) -> (OverlapWatch, Option<usize>) {
     let n = balls.len();
     if p.energy {
         ball_energy.resize(n, [0.0; 5]);
@@ -616,6 +677,10 @@ pub(crate) fn gather<D: Dim>(
     let mut acc = std::mem::take(&mut balls.acc);
     let mut ang_acc = std::mem::take(&mut balls.ang_acc);
     let mut fmag = std::mem::take(&mut balls.force_mag);
+    let mut vel = std::mem::take(&mut balls.vel);
+    let mut spin = std::mem::take(&mut balls.spin);
+    let sv = SharedMut::new(&mut vel);
+    let sspin = SharedMut::new(&mut spin);
     let sf = SharedMut::new(&mut force);
     let sm = SharedMut::new(&mut moment);
     let sa = SharedMut::new(&mut acc);
@@ -631,7 +696,9 @@ pub(crate) fn gather<D: Dim>(
         .into_par_iter()
         .map(|blk| {
             let mut watch = OverlapWatch::default();
+            let mut bad = None;
             for b in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
+                let (v, w) = unsafe { (*sv.get(b), *sspin.get(b)) };
                 // SAFETY (all accesses through the views): index b belongs to this task.
                 let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
                 // Shares from pairs whose first ball lies in an earlier block, in pair order.
@@ -648,8 +715,16 @@ pub(crate) fn gather<D: Dim>(
                     if e > s {
                         // SAFETY: ball b owns entries s..e.
                         let ents = unsafe { se.range(s, e) };
+                        let ball = BallNow {
+                            x: bref.pos[b],
+                            r: bref.radius[b],
+                            m: bref.mass[b],
+                            v,
+                            w,
+                            mat: bref.material[b],
+                        };
                         let (fw, mw) =
-                            ball_wall_contacts(b, bref, walls, ents, p, &mut watch, &mut en);
+                            ball_wall_contacts(b, &ball, walls, ents, p, &mut watch, &mut en);
                         f += fw;
                         m += mw;
                         if p.magnitudes {
@@ -673,8 +748,6 @@ pub(crate) fn gather<D: Dim>(
                     // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
                     let alpha = bref.damp[b];
                     let fix = bref.fixity[b];
-                    let v = bref.vel[b];
-                    let w = bref.spin[b];
                     let mut fd = f;
                     let mut md = m;
                     let mut e_loc = 0.0;
@@ -708,6 +781,20 @@ pub(crate) fn gather<D: Dim>(
                     }
                     *sa.get(b) = a;
                     *sw.get(b) = aw;
+                    let (vn, wn) = if p.kick != 0.0 {
+                        (v + a * p.kick, w + aw * p.kick)
+                    } else {
+                        (v, w)
+                    };
+                    *sv.get(b) = vn;
+                    *sspin.get(b) = wn;
+                    if bad.is_none()
+                        && !(bref.pos[b].is_finite_vec()
+                            && vn.is_finite_vec()
+                            && wn.is_finite_vec())
+                    {
+                        bad = Some(b);
+                    }
                     if p.energy && alpha > 0.0 {
                         // Work of the damping force F_d = −α|F_k| sign(v_k): it acts in this
                         // cycle's second half kick and the next cycle's first, so its work is
@@ -731,9 +818,14 @@ pub(crate) fn gather<D: Dim>(
                     }
                 }
             }
-            watch
+            (watch, bad)
         })
-        .reduce(OverlapWatch::default, worse);
+        .reduce(
+            || (OverlapWatch::default(), None),
+            |(wa, ba), (wb, bb)| (worse(wa, wb), ba.or(bb)),
+        );
+    balls.vel = vel;
+    balls.spin = spin;
     balls.force = force;
     balls.moment = moment;
     balls.acc = acc;

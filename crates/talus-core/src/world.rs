@@ -263,18 +263,9 @@ impl<D: Dim> World<D> {
         self.wall_contacts.remap(&map, n);
     }
 
-    fn needs_rebuild(&self) -> bool {
-        if self.ref_pos.len() != self.balls.len() {
-            return true;
-        }
-        let max_d2 = self
-            .balls
-            .pos
-            .par_iter()
-            .zip(self.ref_pos.par_iter())
-            .with_min_len(1024)
-            .map(|(a, b)| (*a - *b).norm2())
-            .reduce(|| 0.0, f64::max);
+    /// Whether balls (largest squared displacement `max_d2` since the last rebuild) and
+    /// walls together have moved more than half the skin.
+    fn displaced_beyond_skin(&self, max_d2: f64) -> bool {
         let wall_move = self
             .walls
             .iter()
@@ -284,7 +275,9 @@ impl<D: Dim> World<D> {
     }
 
     /// Compute forces and damped accelerations at the current state.
-    fn compute_forces(&mut self) -> Result<(), StepError> {
+    /// With `kick` > 0, the second half kick v += a·kick is applied too (fused into the
+    /// gather) and non-finite states are reported.
+    fn compute_forces(&mut self, kick: f64) -> Result<(), StepError> {
         let t0 = Instant::now();
         let params = ForceParams::<D> {
             models: &self.models,
@@ -293,6 +286,7 @@ impl<D: Dim> World<D> {
             energy: self.track_energy,
             magnitudes: self.track_ratios,
             overlap_limit: self.max_overlap_ratio,
+            kick,
         };
         let (w1, breaks) = pair_pass(
             &mut self.balls,
@@ -308,7 +302,7 @@ impl<D: Dim> World<D> {
             self.bonds.record(&breaks, self.time);
         }
         let t1 = Instant::now();
-        let w2 = gather(
+        let (w2, bad) = gather(
             &mut self.balls,
             &self.contacts,
             &mut self.wall_contacts,
@@ -355,7 +349,10 @@ impl<D: Dim> World<D> {
                 });
             }
         }
-        Ok(())
+        match bad {
+            Some(i) if kick != 0.0 => Err(self.not_finite(i)),
+            _ => Ok(()),
+        }
     }
 
     fn prime(&mut self) -> Result<(), StepError> {
@@ -379,7 +376,7 @@ impl<D: Dim> World<D> {
             .map(|e| (e.hist, e.extra))
             .collect();
         self.dt = 0.0;
-        let r = self.compute_forces();
+        let r = self.compute_forces(0.0);
         self.dt = dt;
         self.track_energy = track;
         // Restore the histories: the priming evaluation must not count as a cycle.
@@ -444,75 +441,63 @@ impl<D: Dim> World<D> {
         let t0 = Instant::now();
         let h = 0.5 * dt;
         let b = &mut self.balls;
-        b.vel
+        // First half kick and drift, measuring the largest displacement since the last
+        // rebuild on the way.
+        let refp = &self.ref_pos;
+        let have_ref = refp.len() == b.pos.len();
+        let max_d2 = b
+            .vel
             .par_iter_mut()
             .zip(b.spin.par_iter_mut())
             .zip(b.pos.par_iter_mut())
             .zip(b.disp.par_iter_mut())
             .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
+            .enumerate()
             .with_min_len(1024)
-            .for_each(|((((v, w), x), d), (a, aw))| {
+            .map(|(k, ((((v, w), x), d), (a, aw)))| {
                 *v += *a * h;
                 *w += *aw * h;
                 let dx = *v * dt;
                 *x += dx;
                 *d += dx;
-            });
+                if have_ref {
+                    (*x - refp[k]).norm2()
+                } else {
+                    0.0
+                }
+            })
+            .reduce(|| 0.0, f64::max);
         for w in &mut self.walls {
             w.advance(self.time, dt);
         }
         self.time += dt;
         self.steps += 1;
         self.timers.integrate += t0.elapsed().as_secs_f64();
-        if self.needs_rebuild() {
+        if !have_ref || self.displaced_beyond_skin(max_d2) {
             self.rebuild();
             if let Timestep::Auto { safety } = self.timestep {
                 self.dt = safety * self.critical_timestep();
             }
         }
-        self.compute_forces()?;
-        let t1 = Instant::now();
-        let b = &mut self.balls;
-        b.vel
-            .par_iter_mut()
-            .zip(b.spin.par_iter_mut())
-            .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
-            .with_min_len(1024)
-            .for_each(|((v, w), (a, aw))| {
-                *v += *a * h;
-                *w += *aw * h;
-            });
-        self.timers.integrate += t1.elapsed().as_secs_f64();
-        self.check_finite()?;
-        Ok(())
+        self.compute_forces(h)
     }
 
-    fn check_finite(&self) -> Result<(), StepError> {
-        let bad = (0..self.balls.len())
-            .into_par_iter()
-            .with_min_len(2048)
-            .find_first(|&i| {
-                !(self.balls.pos[i].is_finite_vec()
-                    && self.balls.vel[i].is_finite_vec()
-                    && self.balls.spin[i].is_finite_vec())
-            });
-        if let Some(i) = bad {
-            let what = if !self.balls.pos[i].is_finite_vec() {
-                "position"
-            } else if !self.balls.vel[i].is_finite_vec() {
-                "velocity"
-            } else {
-                "angular velocity"
-            };
-            return Err(StepError::NotFinite {
-                ball_id: self.balls.id[i],
-                what,
-                step: self.steps,
-                time: self.time,
-                dt: self.dt,
-            });
+    /// The error for ball i, whose position or velocities are not finite.
+    fn not_finite(&self, i: usize) -> StepError {
+        let what = if !self.balls.pos[i].is_finite_vec() {
+            "position"
+        } else if !self.balls.vel[i].is_finite_vec() {
+            "velocity"
+        } else {
+            "angular velocity"
+        };
+        StepError::NotFinite {
+            ball_id: self.balls.id[i],
+            what,
+            step: self.steps,
+            time: self.time,
+            dt: self.dt,
         }
-        Ok(())
     }
 
     /// Run n cycles.

@@ -6,23 +6,21 @@
 //! enums, the cold `ContactExtra` record and the energy bookkeeping.
 
 use crate::contact::law::{linear_stiffness, ContactHistory, ACTIVE, BONDED, SLIDING};
-use crate::contact::model::{
-    ContactModel, DashpotCoefficients, LinMode, NormalLaw, Stiffness,
-};
+use crate::contact::model::{ContactModel, DashpotCoefficients, LinMode, NormalLaw, Stiffness};
 use crate::contact::ContactTable;
 use crate::math::{Dim, Vector};
 
 /// One material pair's linear model, flattened.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LinearLaw {
-    stiffness: Stiffness,
-    friction: f64,
+    pub(super) stiffness: Stiffness,
+    pub(super) friction: f64,
     /// Coulomb limit on spring + dashpot normal force (LAMMPS' rule) instead of the spring's.
-    total_basis: bool,
-    dashpot: DashpotCoefficients,
-    no_tension: bool,
-    slip_limited: bool,
-    activation: bool,
+    pub(super) total_basis: bool,
+    pub(super) dashpot: DashpotCoefficients,
+    pub(super) no_tension: bool,
+    pub(super) slip_limited: bool,
+    pub(super) activation: bool,
 }
 
 impl LinearLaw {
@@ -111,7 +109,10 @@ pub(crate) fn linear_force<D: Dim>(
         DashpotCoefficients::Absolute { normal, shear } => (normal, shear),
         DashpotCoefficients::Ratio { normal, shear } => {
             let m = mass();
-            (2.0 * normal * (m * kn).sqrt(), 2.0 * shear * (m * ks).sqrt())
+            (
+                2.0 * normal * (m * kn).sqrt(),
+                2.0 * shear * (m * ks).sqrt(),
+            )
         }
     };
     let mut fdn = -cn * vn;
@@ -211,7 +212,10 @@ mod tests {
     /// over random contacts (fresh and active, sticking and sliding, approaching and
     /// separating) for every dashpot form, both stiffness forms and both friction bases. This
     /// is what lets the pair loop pick it without changing any result.
-    fn same_as_composed<D: Dim>(vec: impl Fn(&mut Rng) -> D::Vector, spin: impl Fn(&mut Rng) -> D::Ang) {
+    fn same_as_composed<D: Dim>(
+        vec: impl Fn(&mut Rng) -> D::Vector,
+        spin: impl Fn(&mut Rng) -> D::Ang,
+    ) {
         let mut r = Rng(7);
         for m in models() {
             let l = LinearLaw::from_model(&m).unwrap();
@@ -242,11 +246,12 @@ mod tests {
                 };
                 let mut x = ContactExtra::default();
                 let want = evaluate(&m, &ps, &mut ha, &mut x, 1e-5, false).f;
-                let got = linear_force::<D>(
-                    &l, n, gap, ps.r1, ps.r2, vc, spin_n, || 2e-3, &mut hb, 1e-5,
-                );
-                assert_eq!(got, want, "model {m:?} case {case}");
-                assert_eq!(ha, hb, "model {m:?} case {case}");
+                let got =
+                    linear_force::<D>(&l, n, gap, ps.r1, ps.r2, vc, spin_n, || 2e-3, &mut hb, 1e-5);
+                let bits = |v: D::Vector| v.to3().map(f64::to_bits);
+                assert_eq!(bits(got), bits(want), "model {m:?} case {case}");
+                assert_eq!(bits(ha.fs), bits(hb.fs), "model {m:?} case {case}");
+                assert_eq!(ha.flags, hb.flags, "model {m:?} case {case}");
             }
         }
     }

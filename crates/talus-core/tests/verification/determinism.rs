@@ -5,7 +5,7 @@
 use talus_core::*;
 
 /// Golden hash of `scene()` after `STEPS` cycles (x86-64, IEEE f64, no FMA contraction).
-const GOLDEN: u64 = 0x8f9c5a4f9cd8b3e8;
+const GOLDEN: u64 = 0xa6d7968726bb0626;
 const STEPS: u64 = 5000;
 
 fn lcg(s: &mut u64) -> f64 {
@@ -123,4 +123,69 @@ fn checkpoint_resume_is_bit_identical() {
         .unwrap()
         .contains("3D"));
     assert!(World::<D3>::from_checkpoint(b"garbage").is_err());
+}
+
+/// A column of 2600 spheres (three force blocks, so pairs cross block boundaries) collapsing
+/// on a floor with linear springs, Coulomb friction and dashpots: the case the specialised
+/// linear law serves.
+fn linear_column() -> World<D3> {
+    let model = ContactModel::linear(2.0e5, 1.0e5, 0.5).with_dashpot(Dashpot::pfc(0.3, 0.1, 0));
+    let mut w = World::<D3>::new(ContactTable::uniform(1, model));
+    w.timestep = Timestep::Auto { safety: 0.5 };
+    w.gravity = DVec3::new(0.0, 0.0, -9.81);
+    w.skin = 0.002;
+    w.reorder_interval = 2;
+    let mut s = 7u64;
+    for k in 0..2600 {
+        let (ix, iy, iz) = (k % 10, (k / 10) % 10, k / 100);
+        let p = DVec3::new(0.01 * ix as f64, 0.01 * iy as f64, 0.005 + 0.01 * iz as f64);
+        // Nearly touching neighbours with small random velocities: the column settles
+        // through many impacts.
+        let i = w.balls.add(p, 0.0049 + 0.0001 * lcg(&mut s), 2500.0, 0) as usize;
+        w.balls.vel[i] = DVec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, -lcg(&mut s)) * 0.2;
+    }
+    w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
+    w
+}
+
+fn run_linear(threads: usize, composed: bool) -> (u64, usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut w = linear_column();
+        w.composed_law_only = composed;
+        w.cycle(1500).unwrap();
+        assert!(
+            w.ball_contacts().cross_block_pairs() > 100,
+            "pairs must cross force blocks to test the gather: {} of {}",
+            w.ball_contacts().cross_block_pairs(),
+            w.ball_contacts().len()
+        );
+        let touching = w
+            .ball_contacts()
+            .hist
+            .iter()
+            .filter(|h| h.is_active())
+            .count();
+        (w.state_hash(), touching)
+    })
+}
+
+/// The specialised linear law gives the composed law's bits, and the block-wise pair pass
+/// (pairs crossing block boundaries included) gives the same bits with 1 and 2 threads.
+#[test]
+fn specialised_linear_law_and_threads_are_bit_identical() {
+    let (a, ca) = run_linear(1, false);
+    let (b, _) = run_linear(2, false);
+    let (c, _) = run_linear(1, true);
+    let (d, _) = run_linear(2, true);
+    assert!(
+        ca > 400,
+        "the column must be in contact to mean anything: {ca}"
+    );
+    assert_eq!(a, b, "specialised law: 1 and 2 threads differ");
+    assert_eq!(a, c, "specialised and composed laws differ");
+    assert_eq!(c, d, "composed law: 1 and 2 threads differ");
 }
