@@ -21,7 +21,10 @@ use crate::walls::Wall;
 use rayon::prelude::*;
 use std::time::Instant;
 
-const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK1";
+/// Checkpoint header; the last byte is the layout version, raised whenever the serialised
+/// world changes shape (2: force-block contact lists), so that an old file is refused
+/// instead of being misread.
+const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK2";
 
 /// How the timestep is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -793,6 +796,16 @@ impl<D: Dim> World<D> {
     /// Restore a state written by [`World::to_checkpoint`].
     pub fn from_checkpoint(bytes: &[u8]) -> Result<Self, String> {
         let head = CHECKPOINT_MAGIC.len();
+        if bytes.len() >= head && bytes[..head - 1] == CHECKPOINT_MAGIC[..head - 1] {
+            if bytes[head - 1] != CHECKPOINT_MAGIC[head - 1] {
+                return Err(format!(
+                    "checkpoint layout version {} is not this talus' version {}: it was \
+                     written by another talus version; rebuild the model from its scenario",
+                    bytes[head - 1] as char,
+                    CHECKPOINT_MAGIC[head - 1] as char
+                ));
+            }
+        }
         if bytes.len() < head + 2 || &bytes[..head] != CHECKPOINT_MAGIC {
             return Err("not a talus checkpoint (bad magic bytes)".into());
         }
@@ -852,5 +865,31 @@ impl<D: Dim> World<D> {
         self.wall_contacts.remap(&map, n);
         self.primed = false;
         removed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::D3;
+
+    /// A checkpoint of another layout version is refused with a message that says so, not
+    /// misread; a foreign file is refused as such.
+    #[test]
+    fn checkpoint_of_another_layout_version_is_refused() {
+        let w = World::<D3>::new(ContactTable::uniform(
+            1,
+            crate::contact::ContactModel::linear(1e6, 1e6, 0.5),
+        ));
+        let mut bytes = w.to_checkpoint();
+        assert!(World::<D3>::from_checkpoint(&bytes).is_ok());
+        bytes[CHECKPOINT_MAGIC.len() - 1] = b'1';
+        let e = World::<D3>::from_checkpoint(&bytes).err().unwrap();
+        assert!(
+            e.contains("layout version 1") && e.contains("version 2"),
+            "{e}"
+        );
+        let e = World::<D3>::from_checkpoint(b"hello world").err().unwrap();
+        assert!(e.contains("not a talus checkpoint"), "{e}");
     }
 }
