@@ -170,6 +170,23 @@ pub fn tangent_stiffness<D: Dim>(m: &ContactModel, r1: f64, r2: f64, overlap: f6
     }
 }
 
+/// Coulomb slip: the trial shear force scaled back onto the limit |F_s| ≤ `fs_max` when it
+/// exceeds it. Returns (shear force, sliding).
+#[inline(always)]
+pub fn coulomb_cap<V: Vector>(fs_trial: V, fs_max: f64) -> (V, bool) {
+    let t2 = fs_trial.norm2();
+    if t2 > fs_max * fs_max {
+        let fs = if t2 > 0.0 {
+            fs_trial * (fs_max / t2.sqrt())
+        } else {
+            fs_trial
+        };
+        (fs, true)
+    } else {
+        (fs_trial, false)
+    }
+}
+
 /// One cycle of the contact law. Updates `h` and returns the forces. `dt` [s].
 /// With `energy`, also returns the dissipated and stored energies.
 #[inline]
@@ -291,21 +308,14 @@ fn evaluate_impl<D: Dim, const ENERGY: bool>(
         FrictionBasis::Total => fn_el + fdn,
     };
     let fs_max = m.friction * fn_lim.max(0.0);
-    let t2 = fs_trial.norm2();
+    let (fs, sliding) = coulomb_cap(fs_trial, fs_max);
     let mut flags = ACTIVE;
-    let fs = if t2 > fs_max * fs_max {
+    if sliding {
         flags |= SLIDING;
         if m.dashpot.shear_slip_limited {
             fds = D::Vector::ZERO;
         }
-        if t2 > 0.0 {
-            fs_trial * (fs_max / t2.sqrt())
-        } else {
-            fs_trial
-        }
-    } else {
-        fs_trial
-    };
+    }
 
     // Rolling resistance (rrlinear): bend part only, limited by μ_r R̄ F_n.
     let mut mr = D::Ang::ZERO;

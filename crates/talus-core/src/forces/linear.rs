@@ -5,7 +5,7 @@
 //! run; what it saves is the composed law's generality: the per-pair model lookups through
 //! enums, the cold `ContactExtra` record and the energy bookkeeping.
 
-use crate::contact::law::{linear_stiffness, ContactHistory, ACTIVE, BONDED, SLIDING};
+use crate::contact::law::{coulomb_cap, linear_stiffness, ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{ContactModel, DashpotCoefficients, LinMode, NormalLaw, Stiffness};
 use crate::contact::ContactTable;
 use crate::math::{Dim, Vector};
@@ -126,21 +126,14 @@ pub(crate) fn linear_force<D: Dim>(
     };
     let fn_lim = if l.total_basis { fn_el + fdn } else { fn_el };
     let fs_max = l.friction * fn_lim.max(0.0);
-    let t2 = fs_trial.norm2();
+    let (fs, sliding) = coulomb_cap(fs_trial, fs_max);
     let mut flags = ACTIVE;
-    let fs = if t2 > fs_max * fs_max {
+    if sliding {
         flags |= SLIDING;
         if l.slip_limited {
             fds = D::Vector::ZERO;
         }
-        if t2 > 0.0 {
-            fs_trial * (fs_max / t2.sqrt())
-        } else {
-            fs_trial
-        }
-    } else {
-        fs_trial
-    };
+    }
     h.fs = fs;
     h.flags = flags | (h.flags & BONDED);
     n * (fn_el + fdn) + fs + fds
