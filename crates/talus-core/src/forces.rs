@@ -73,8 +73,8 @@ pub(crate) struct Geom<D: Dim> {
     pub vc: D::Vector,
 }
 
-/// What the law reads of a ball, packed into one cache line: gathered for ball j of every
-/// touching pair, where separate arrays would cost a cache miss each.
+/// What the law reads of a ball, packed into one cache line, so that the law reads ball j of
+/// a touching pair from one line rather than from four arrays.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct Kin<D: Dim> {

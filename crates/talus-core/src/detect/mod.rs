@@ -45,6 +45,14 @@ pub struct BallContacts<D: Dim> {
     pub(crate) xstart: Vec<u32>,
 }
 
+/// One range's share of a list rebuild.
+struct Merged<D: Dim> {
+    i: Vec<u32>,
+    j: Vec<u32>,
+    hist: Vec<ContactHistory<D>>,
+    extra: Vec<ContactExtra<D>>,
+}
+
 /// One ball–facet contact candidate.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
@@ -122,43 +130,40 @@ impl<D: Dim> BallContacts<D> {
     /// Replace the pair list by `pairs` (sorted), carrying history from the old list; old
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
-        let cap = pairs.len();
+        // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls;
+        // the concatenation in range order is the serial merge's result.
+        const RANGE: usize = 4096;
+        let nr = nballs.div_ceil(RANGE).max(1);
+        let old_i = &self.i;
+        let cut = |r: usize| -> (usize, usize) {
+            if r == nr {
+                (pairs.len(), old_i.len())
+            } else {
+                let a = (r * RANGE) as u32;
+                (
+                    pairs.partition_point(|p| p.0 < a),
+                    old_i.partition_point(|&i| i < a),
+                )
+            }
+        };
+        let this = &*self;
+        let parts: Vec<Merged<D>> = (0..nr)
+            .into_par_iter()
+            .map(|r| {
+                let ((n0, o0), (n1, o1)) = (cut(r), cut(r + 1));
+                this.merge(&pairs[n0..n1], o0..o1)
+            })
+            .collect();
+        let cap = parts.iter().map(|m| m.i.len()).sum();
         let mut ni = Vec::with_capacity(cap);
         let mut nj = Vec::with_capacity(cap);
         let mut nh = Vec::with_capacity(cap);
         let mut nx = Vec::with_capacity(cap);
-        let mut o = 0usize;
-        let old_n = self.i.len();
-        for (i, j) in pairs {
-            let key = pair_key(i, j);
-            while o < old_n && pair_key(self.i[o], self.j[o]) < key {
-                if self.hist[o].is_bonded() {
-                    ni.push(self.i[o]);
-                    nj.push(self.j[o]);
-                    nh.push(self.hist[o]);
-                    nx.push(self.extra[o]);
-                }
-                o += 1;
-            }
-            ni.push(i);
-            nj.push(j);
-            if o < old_n && pair_key(self.i[o], self.j[o]) == key {
-                nh.push(self.hist[o]);
-                nx.push(self.extra[o]);
-                o += 1;
-            } else {
-                nh.push(ContactHistory::default());
-                nx.push(ContactExtra::default());
-            }
-        }
-        while o < old_n {
-            if self.hist[o].is_bonded() {
-                ni.push(self.i[o]);
-                nj.push(self.j[o]);
-                nh.push(self.hist[o]);
-                nx.push(self.extra[o]);
-            }
-            o += 1;
+        for m in parts {
+            ni.extend(m.i);
+            nj.extend(m.j);
+            nh.extend(m.hist);
+            nx.extend(m.extra);
         }
         self.i = ni;
         self.j = nj;
@@ -166,10 +171,53 @@ impl<D: Dim> BallContacts<D> {
         self.extra = nx;
         self.state = self
             .hist
-            .iter()
+            .par_iter()
+            .with_min_len(4096)
             .map(|h| if h.is_fresh() { 0 } else { STATE_HIST })
             .collect();
         self.build_csr(nballs);
+    }
+
+    /// Merge new candidate pairs with the old pairs `old` (both sorted, covering the same
+    /// range of first balls): history carried over, old bonded pairs kept.
+    fn merge(&self, pairs: &[(u32, u32)], old: std::ops::Range<usize>) -> Merged<D> {
+        let mut m = Merged {
+            i: Vec::with_capacity(pairs.len()),
+            j: Vec::with_capacity(pairs.len()),
+            hist: Vec::with_capacity(pairs.len()),
+            extra: Vec::with_capacity(pairs.len()),
+        };
+        let mut o = old.start;
+        let keep_old = |m: &mut Merged<D>, o: usize| {
+            if self.hist[o].is_bonded() {
+                m.i.push(self.i[o]);
+                m.j.push(self.j[o]);
+                m.hist.push(self.hist[o]);
+                m.extra.push(self.extra[o]);
+            }
+        };
+        for &(i, j) in pairs {
+            let key = pair_key(i, j);
+            while o < old.end && pair_key(self.i[o], self.j[o]) < key {
+                keep_old(&mut m, o);
+                o += 1;
+            }
+            m.i.push(i);
+            m.j.push(j);
+            if o < old.end && pair_key(self.i[o], self.j[o]) == key {
+                m.hist.push(self.hist[o]);
+                m.extra.push(self.extra[o]);
+                o += 1;
+            } else {
+                m.hist.push(ContactHistory::default());
+                m.extra.push(ContactExtra::default());
+            }
+        }
+        while o < old.end {
+            keep_old(&mut m, o);
+            o += 1;
+        }
+        m
     }
 
     fn build_csr(&mut self, nballs: usize) {
@@ -358,5 +406,81 @@ mod tests {
             }
         }
         assert_eq!(got, want);
+    }
+
+    /// The range-parallel merge carries every surviving pair's history, keeps old bonded
+    /// pairs that are no longer candidates, gives new pairs fresh histories, and stays sorted,
+    /// across many ranges of first balls.
+    #[test]
+    fn rebuild_merge_keeps_history_and_bonded_pairs() {
+        use crate::contact::law::{ACTIVE, BONDED};
+        use std::collections::HashMap;
+        let n = 20_000u32;
+        let mut s = 99u64;
+        let mut rnd = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        let mut list = |count: usize| {
+            let mut v: Vec<(u32, u32)> = (0..count)
+                .map(|_| {
+                    let i = (rnd() % (n as u64 - 1)) as u32;
+                    (i, i + 1 + (rnd() % 40) as u32 % (n - i - 1).max(1))
+                })
+                .filter(|p| p.1 < n)
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let old = list(60_000);
+        let new = list(60_000);
+        let mut c = BallContacts::<D3>::default();
+        c.rebuild(old.clone(), n as usize);
+        let mut want: HashMap<(u32, u32), ContactHistory<D3>> = HashMap::new();
+        for k in 0..c.len() {
+            let h = ContactHistory {
+                fs: DVec3::new(k as f64, 1.0, 2.0),
+                flags: if k % 7 == 0 { ACTIVE | BONDED } else { ACTIVE },
+            };
+            c.hist[k] = h;
+            want.insert((c.i[k], c.j[k]), h);
+        }
+        c.rebuild(new.clone(), n as usize);
+        let got: Vec<(u32, u32)> = c.i.iter().zip(&c.j).map(|(&i, &j)| (i, j)).collect();
+        assert!(got.windows(2).all(|w| w[0] < w[1]), "sorted, no duplicates");
+        let newset: std::collections::HashSet<_> = new.iter().copied().collect();
+        let mut bonded_kept = 0;
+        for (k, p) in got.iter().enumerate() {
+            match want.get(p) {
+                Some(h) if newset.contains(p) || h.is_bonded() => {
+                    assert_eq!(
+                        (c.hist[k].fs, c.hist[k].flags),
+                        (h.fs, h.flags),
+                        "history of {p:?}"
+                    );
+                    if !newset.contains(p) {
+                        bonded_kept += 1;
+                    }
+                }
+                Some(h) => panic!("old unbonded pair {p:?} kept: {h:?}"),
+                None => {
+                    assert!(newset.contains(p));
+                    assert!(c.hist[k].is_fresh(), "new pair {p:?} has a fresh history");
+                }
+            }
+        }
+        let bonded_dropped = want
+            .iter()
+            .filter(|(p, h)| h.is_bonded() && !newset.contains(p))
+            .count();
+        assert_eq!(
+            bonded_kept, bonded_dropped,
+            "every old bonded pair survives"
+        );
+        assert!(bonded_kept > 1000);
+        assert_eq!(c.len(), newset.len() + bonded_kept);
     }
 }
