@@ -16,6 +16,10 @@ use linear::{linear_force, LinearTable};
 use rayon::prelude::*;
 
 mod linear;
+#[cfg(target_arch = "x86_64")]
+mod simd;
+#[cfg(test)]
+mod testkit;
 
 /// Energies of one cycle (only filled when energy tracking is on) [J].
 #[derive(Clone, Copy, Debug, Default)]
@@ -81,7 +85,9 @@ pub(crate) struct Kin<D: Dim> {
     pub vel: D::Vector,
     pub spin: D::Ang,
     pub mass: f64,
-    pub material: u16,
+    pub material: u32,
+    /// Explicit, so that a 3D record has no padding: the kernel loads it as whole words.
+    pub _pad: u32,
 }
 
 impl<D: Dim> Default for Kin<D> {
@@ -91,6 +97,7 @@ impl<D: Dim> Default for Kin<D> {
             spin: D::Ang::ZERO,
             mass: 0.0,
             material: 0,
+            _pad: 0,
         }
     }
 }
@@ -128,7 +135,8 @@ pub(crate) fn pair_pass<D: Dim>(
                 vel: balls.vel[b],
                 spin: balls.spin[b],
                 mass: balls.mass[b],
-                material: balls.material[b],
+                material: balls.material[b] as u32,
+                _pad: 0,
             }
         });
     if p.energy {
@@ -160,6 +168,26 @@ pub(crate) fn pair_pass<D: Dim>(
         overlap_limit: p.overlap_limit,
         energy: p.energy,
     };
+    #[cfg(target_arch = "x86_64")]
+    if let Some(t) = fast.as_ref() {
+        if std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
+            && simd::available()
+        {
+            if let Some(st) = simd::SimdTable::new(t) {
+                // SAFETY: D is D3 (checked above), so the views have D3's types.
+                let v3 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D3>) };
+                let w = if p.magnitudes {
+                    simd::block_pass::<true>(v3, &st, dt)
+                } else {
+                    simd::block_pass::<false>(v3, &st, dt)
+                };
+                balls.force = force;
+                balls.moment = moment;
+                balls.force_mag = fmag;
+                return (w, Vec::new());
+            }
+        }
+    }
     let r = if let Some(t) = fast.as_ref() {
         let law = Specialised { table: t, dt };
         if p.magnitudes {
@@ -220,7 +248,7 @@ impl<D: Dim> PairLaw<D> for Specialised<'_> {
         _: &mut Vec<BreakEvent<D>>,
         _: &mut [f64; 3],
     ) -> (D::Vector, D::Ang) {
-        let l = self.table.get(a.material, b.material);
+        let l = self.table.get(a.material as u16, b.material as u16);
         let spin_n = 0.5 * D::twist(a.spin + b.spin, g.n);
         let mass = || a.mass * b.mass / (a.mass + b.mass);
         let f = linear_force::<D>(l, g.n, g.gap, g.ri, g.rj, g.vc, spin_n, mass, h, self.dt);
@@ -259,7 +287,7 @@ impl<D: Dim> PairLaw<D> for Composed<'_, D> {
             dw: wj - wi,
             spin_n: 0.5 * D::twist(wi + wj, g.n),
         };
-        let m = self.models.get(a.material, b.material);
+        let m = self.models.get(a.material as u16, b.material as u16);
         let r = if h.is_bonded() {
             // SAFETY: a bond record belongs to exactly one pair.
             let bd = unsafe { self.bonds.get(x.bond as usize) };
@@ -398,31 +426,14 @@ where
                     let fnorm = if MAG { f.norm() } else { 0.0 };
                     mag += fnorm;
                     let hs = if h.is_fresh() { 0 } else { STATE_HIST };
-                    if j < end {
-                        fb[j - base] += f;
-                        mb[j - base] += tj;
-                        if MAG {
-                            gb[j - base] += fnorm;
-                        }
-                        *st = hs;
-                    } else {
-                        unsafe { *v.out.get(v.xslot[k] as usize) = PairForce { f, tj } };
-                        *st = STATE_OUT | hs;
-                    }
+                    let sums = (&mut *fb, &mut *mb, &mut *gb);
+                    share_j::<D, MAG>(v, k, j, base..end, sums, PairForce { f, tj }, fnorm, hs);
                     if energy {
                         unsafe { *v.en.get(k) = e };
                     }
                     // Compare without dividing; the ratio is formed only for offenders.
-                    let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
-                    if -gap > v.overlap_limit * rr {
-                        let ratio = -gap / rr;
-                        if ratio > watch.ratio {
-                            watch = OverlapWatch {
-                                ratio,
-                                ball: small,
-                                with_wall: false,
-                            };
-                        }
+                    if -gap > v.overlap_limit * ri.min(rj) {
+                        watch_overlap(&mut watch, gap, (i, ri), (j, rj));
                     }
                 }
                 fb[i - base] = fi;
@@ -441,6 +452,53 @@ where
                 (worse(wa, wb), ea)
             },
         )
+}
+
+/// Ball j's share of pair k: added to the block's sums (force, moment, Σ|F|; `sums` hold
+/// the balls of `block`) when j lies in the block, else written to the pair's slot for the
+/// gather; and the pair's state byte, `hs` being its history bit.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn share_j<D: Dim, const MAG: bool>(
+    v: &Views<D>,
+    k: usize,
+    j: usize,
+    block: std::ops::Range<usize>,
+    sums: (&mut [D::Vector], &mut [D::Ang], &mut [f64]),
+    share: PairForce<D>,
+    fnorm: f64,
+    hs: u8,
+) {
+    // SAFETY: pair k (its state byte and slot) belongs to this task.
+    let st = unsafe { v.state.get(k) };
+    if j < block.end {
+        let (fb, mb, gb) = sums;
+        let b = j - block.start;
+        fb[b] += share.f;
+        mb[b] += share.tj;
+        if MAG {
+            gb[b] += fnorm;
+        }
+        *st = hs;
+    } else {
+        unsafe { *v.out.get(v.xslot[k] as usize) = share };
+        *st = STATE_OUT | hs;
+    }
+}
+
+/// Record pair (i, j) in the overlap watch if it overlaps more than the watch's worst so far,
+/// relative to the smaller radius (ball i on a tie). Called only for pairs past the limit.
+#[cold]
+fn watch_overlap(watch: &mut OverlapWatch, gap: f64, (i, ri): (usize, f64), (j, rj): (usize, f64)) {
+    let (small, rr) = if ri <= rj { (i, ri) } else { (j, rj) };
+    let ratio = -gap / rr;
+    if ratio > watch.ratio {
+        *watch = OverlapWatch {
+            ratio,
+            ball: small,
+            with_wall: false,
+        };
+    }
 }
 
 /// What the wall contacts read of their ball.

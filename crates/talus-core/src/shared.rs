@@ -26,6 +26,11 @@ impl<T> SharedMut<T> {
         debug_assert!(i < self.len);
         &mut *self.ptr.add(i)
     }
+    /// The first element, for accesses of indices that no other task touches meanwhile.
+    #[inline]
+    pub(crate) fn as_mut_ptr(&self) -> *mut T {
+        self.ptr
+    }
     /// # Safety
     /// As for [`SharedMut::get`], for every index of the range.
     #[inline]

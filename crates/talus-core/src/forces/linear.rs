@@ -62,6 +62,12 @@ impl LinearTable {
             laws,
         })
     }
+    pub(crate) fn laws(&self) -> &[LinearLaw] {
+        &self.laws
+    }
+    pub(crate) fn materials(&self) -> usize {
+        self.n
+    }
     #[inline]
     pub(crate) fn get(&self, a: u16, b: u16) -> &LinearLaw {
         &self.laws[a as usize * self.n + b as usize]
@@ -147,19 +153,7 @@ mod tests {
     use crate::math::{D2, D3};
     use glam::{DVec2, DVec3};
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn sym(&mut self) -> f64 {
-            2.0 * self.next() - 1.0
-        }
-    }
+    use crate::forces::testkit::Rng;
 
     fn models() -> Vec<ContactModel> {
         let mut v = Vec::new();

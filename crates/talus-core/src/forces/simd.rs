@@ -1,0 +1,895 @@
+//! The specialised linear law ([`super::linear`]) for spheres, four touching contacts per
+//! AVX2 instruction. A block's pair loop runs in three phases:
+//!
+//! 1. scalar, in pair order: the far-pair test (as in the scalar loop) and, for touching
+//!    pairs, the centre offset and indices written to a block-local staging list;
+//! 2. this kernel, over the staged contacts four at a time: geometry, shear-force history,
+//!    the law, torques and |F|, written to the staging list;
+//! 3. scalar, in pair order: the per-ball sums, history, pair state and overlap watch,
+//!    exactly as the scalar loop adds them.
+//!
+//! The kernel performs, lane by lane, the scalar law's IEEE operations in the same order
+//! (AVX2 add, sub, mul, div, sqrt, min and max round exactly as their scalar forms, and no
+//! operation is fused), and the sums of phase 3 keep the scalar loop's order; so a run gives
+//! the same bits with or without it (unit test below, and the whole-run determinism test
+//! against the composed law). A twist larger than the small-angle series' range takes the
+//! scalar sine and cosine for its lane.
+
+use super::{share_j, watch_overlap, worse, Kin, OverlapWatch, Views, FORCE_BLOCK};
+use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
+use crate::contact::model::{DashpotCoefficients, Stiffness};
+use crate::detect::{PairForce, STATE_HIST, STATE_OUT};
+use crate::math::{Vector, D3};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::arch::x86_64::*;
+
+use super::linear::{LinearLaw, LinearTable};
+
+/// Whether this processor runs the kernel.
+pub(crate) fn available() -> bool {
+    is_x86_feature_detected!("avx2")
+}
+
+/// The material-pair laws as the kernel reads them: one shape for all pairs (the same
+/// stiffness form, dashpot form and switches), per-pair numbers.
+pub(crate) struct SimdTable {
+    n: usize,
+    /// Per pair: (kn or E*, ks or κ*, μ, normal and shear dashpot numbers).
+    params: Vec<[f64; 5]>,
+    deformability: bool,
+    ratio: bool,
+    no_tension: bool,
+    slip_limited: bool,
+    activation: bool,
+    total_basis: bool,
+}
+
+impl SimdTable {
+    /// The table, or `None` when the pairs' laws differ in shape (the scalar law serves).
+    pub(crate) fn new(t: &LinearTable) -> Option<Self> {
+        let laws = t.laws();
+        let first = laws.first()?;
+        let shape = |l: &LinearLaw| {
+            (
+                matches!(l.stiffness, Stiffness::Deformability { .. }),
+                std::mem::discriminant(&l.dashpot),
+                l.no_tension,
+                l.slip_limited,
+                l.activation,
+                l.total_basis,
+            )
+        };
+        if laws.iter().any(|l| shape(l) != shape(first)) {
+            return None;
+        }
+        let params = laws
+            .iter()
+            .map(|l| {
+                let (a, b) = match l.stiffness {
+                    Stiffness::Direct { kn, ks } => (kn, ks),
+                    Stiffness::Deformability { emod, kratio } => (emod, kratio),
+                };
+                let (c, d) = match l.dashpot {
+                    DashpotCoefficients::None => (0.0, 0.0),
+                    DashpotCoefficients::Ratio { normal, shear }
+                    | DashpotCoefficients::Absolute { normal, shear } => (normal, shear),
+                };
+                [a, b, l.friction, c, d]
+            })
+            .collect();
+        Some(SimdTable {
+            n: t.materials(),
+            params,
+            deformability: matches!(first.stiffness, Stiffness::Deformability { .. }),
+            ratio: matches!(first.dashpot, DashpotCoefficients::Ratio { .. }),
+            no_tension: first.no_tension,
+            slip_limited: first.slip_limited,
+            activation: first.activation,
+            total_basis: first.total_basis,
+        })
+    }
+}
+
+/// A block's touching contacts, one column per quantity (padded to a multiple of four), in
+/// one allocation per thread that only grows.
+#[derive(Default)]
+pub(crate) struct Stage {
+    len: usize,
+    cap: usize,
+    /// f64 columns: see the `C_*` indices.
+    x: Vec<f64>,
+    /// Pair k, ball i, ball j, law index.
+    u: Vec<u32>,
+    /// 1 where the overlap exceeds the watch's limit.
+    over: Vec<u8>,
+}
+
+const C_DX: usize = 0;
+const C_D2: usize = 3;
+const C_RI: usize = 4;
+const C_RJ: usize = 5;
+const C_F: usize = 6;
+const C_TI: usize = 9;
+const C_TJ: usize = 12;
+const C_FNORM: usize = 15;
+const C_GAP: usize = 16;
+const NCOL: usize = 17;
+const U_K: usize = 0;
+const U_I: usize = 1;
+const U_J: usize = 2;
+const U_LAW: usize = 3;
+
+thread_local! {
+    static STAGE: std::cell::RefCell<Stage> = std::cell::RefCell::new(Stage::default());
+}
+
+impl Stage {
+    /// Empty, with room for `n` contacts and the padding.
+    fn reset(&mut self, n: usize) {
+        let want = n + 4;
+        if want > self.cap {
+            self.cap = want.next_power_of_two();
+            self.x = vec![0.0; NCOL * self.cap];
+            self.u = vec![0; 4 * self.cap];
+            self.over = vec![0; self.cap];
+        }
+        self.len = 0;
+    }
+    #[inline(always)]
+    fn get(&self, c: usize, q: usize) -> f64 {
+        self.x[c * self.cap + q]
+    }
+    #[inline(always)]
+    fn idx(&self, c: usize, q: usize) -> usize {
+        self.u[c * self.cap + q] as usize
+    }
+    #[inline(always)]
+    fn vec3(&self, c: usize, q: usize) -> DVec3 {
+        DVec3::new(self.get(c, q), self.get(c + 1, q), self.get(c + 2, q))
+    }
+    /// Append one contact. The caller reserved room with [`Stage::reset`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        k: usize,
+        i: usize,
+        j: usize,
+        law: u32,
+        d: DVec3,
+        d2: f64,
+        ri: f64,
+        rj: f64,
+    ) {
+        let (q, cap) = (self.len, self.cap);
+        assert!(q + 4 <= cap);
+        // SAFETY: q < cap (asserted), so every column index is inside its column.
+        unsafe {
+            let u = self.u.as_mut_ptr();
+            *u.add(U_K * cap + q) = k as u32;
+            *u.add(U_I * cap + q) = i as u32;
+            *u.add(U_J * cap + q) = j as u32;
+            *u.add(U_LAW * cap + q) = law;
+            let x = self.x.as_mut_ptr();
+            *x.add(C_DX * cap + q) = d.x;
+            *x.add((C_DX + 1) * cap + q) = d.y;
+            *x.add((C_DX + 2) * cap + q) = d.z;
+            *x.add(C_D2 * cap + q) = d2;
+            *x.add(C_RI * cap + q) = ri;
+            *x.add(C_RJ * cap + q) = rj;
+        }
+        self.len += 1;
+    }
+    /// Pad the inputs to whole groups of four with copies of the last contact.
+    fn finish(&mut self) {
+        let n = self.len;
+        if n == 0 {
+            return;
+        }
+        let cap = self.cap;
+        for q in n..n.div_ceil(4) * 4 {
+            for c in 0..4 {
+                self.u[c * cap + q] = self.u[c * cap + n - 1];
+            }
+            for c in 0..=C_RJ {
+                self.x[c * cap + q] = self.x[c * cap + n - 1];
+            }
+        }
+    }
+}
+
+/// The pair loop of [`super::block_pass`] for the specialised linear law in 3D with the
+/// kernel. Same results, bit for bit.
+pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
+    let nb = v.xr.len();
+    let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
+    (0..nb.div_ceil(FORCE_BLOCK))
+        .into_par_iter()
+        .map(|blk| {
+            STAGE.with(|s| {
+                let s = &mut *s.borrow_mut();
+                let base = blk * FORCE_BLOCK;
+                let end = ((blk + 1) * FORCE_BLOCK).min(nb);
+                s.reset((start[end] - start[base]) as usize);
+                // Phase 1: far pairs, and the touching ones staged.
+                for i in base..end {
+                    let (pi, ri) = xr[i];
+                    let mi = kin[i].material as usize * t.n;
+                    for k in start[i] as usize..start[i + 1] as usize {
+                        let j = cj[k] as usize;
+                        let (pj, rj) = xr[j];
+                        let d = pj - pi;
+                        let d2 = d.norm2();
+                        let rs = ri + rj;
+                        if d2 >= rs * rs {
+                            // SAFETY: pair k belongs to ball i's range only.
+                            let st = unsafe { v.state.get(k) };
+                            if *st != 0 {
+                                if *st & STATE_OUT != 0 {
+                                    // SAFETY: a slot belongs to exactly one pair.
+                                    unsafe {
+                                        *v.out.get(v.xslot[k] as usize) = PairForce::default()
+                                    };
+                                }
+                                let h = unsafe { v.hist.get(k) };
+                                *h = ContactHistory {
+                                    fs: DVec3::ZERO,
+                                    flags: h.flags & BONDED,
+                                };
+                                *st = if h.is_fresh() { 0 } else { STATE_HIST };
+                            }
+                            continue;
+                        }
+                        let law = if t.n == 1 {
+                            0
+                        } else {
+                            (mi + kin[j].material as usize) as u32
+                        };
+                        s.push(k, i, j, law, d, d2, ri, rj);
+                    }
+                }
+                s.finish();
+                // Phase 2: the law, four contacts at a time.
+                // SAFETY: `available()` was checked by the caller; the staged pair indices are
+                // this block's, so their histories are read by this task alone.
+                unsafe { kernel(s, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt) };
+                // Phase 3: sums in pair order.
+                // SAFETY: balls base..end belong to this task alone.
+                let (fb, mb, gb) = unsafe {
+                    (
+                        v.force.range(base, end),
+                        v.moment.range(base, end),
+                        v.mag.range(base, end),
+                    )
+                };
+                fb.fill(DVec3::ZERO);
+                mb.fill(DVec3::ZERO);
+                if MAG {
+                    gb.fill(0.0);
+                }
+                let mut watch = OverlapWatch::default();
+                let mut q = 0;
+                for i in base..end {
+                    if q == s.len || s.idx(U_I, q) != i {
+                        continue;
+                    }
+                    let mut fi = fb[i - base];
+                    let mut ti = mb[i - base];
+                    let mut mag = if MAG { gb[i - base] } else { 0.0 };
+                    while q < s.len && s.idx(U_I, q) == i {
+                        let (k, j) = (s.idx(U_K, q), s.idx(U_J, q));
+                        let f = s.vec3(C_F, q);
+                        let tj = s.vec3(C_TJ, q);
+                        fi -= f;
+                        ti += s.vec3(C_TI, q);
+                        let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
+                        mag += fnorm;
+                        // The kernel wrote the pair's history, which is active, so not fresh.
+                        let sums = (&mut *fb, &mut *mb, &mut *gb);
+                        let share = PairForce { f, tj };
+                        share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
+                        if s.over[q] != 0 {
+                            let (gap, ri, rj) = (s.get(C_GAP, q), s.get(C_RI, q), s.get(C_RJ, q));
+                            watch_overlap(&mut watch, gap, (i, ri), (j, rj));
+                        }
+                        q += 1;
+                    }
+                    fb[i - base] = fi;
+                    mb[i - base] = ti;
+                    if MAG {
+                        gb[i - base] = mag;
+                    }
+                }
+                watch
+            })
+        })
+        .reduce(OverlapWatch::default, worse)
+}
+
+type V = __m256d;
+
+/// Column c, lanes q..q+4.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn ld(s: &Stage, c: usize, q: usize) -> V {
+    debug_assert!(q + 4 <= s.cap);
+    _mm256_loadu_pd(s.x.as_ptr().add(c * s.cap + q))
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn st(s: &mut Stage, c: usize, q: usize, x: V) {
+    debug_assert!(q + 4 <= s.cap);
+    _mm256_storeu_pd(s.x.as_mut_ptr().add(c * s.cap + q), x)
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn splat(x: f64) -> V {
+    _mm256_set1_pd(x)
+}
+
+/// Four lanes from four scalars, lane 0 first.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn lanes(a: [f64; 4]) -> V {
+    _mm256_loadu_pd(a.as_ptr())
+}
+
+/// Columns of four rows of four.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn transpose(r0: V, r1: V, r2: V, r3: V) -> [V; 4] {
+    let t0 = _mm256_unpacklo_pd(r0, r1);
+    let t1 = _mm256_unpackhi_pd(r0, r1);
+    let t2 = _mm256_unpacklo_pd(r2, r3);
+    let t3 = _mm256_unpackhi_pd(r2, r3);
+    [
+        _mm256_permute2f128_pd(t0, t2, 0x20),
+        _mm256_permute2f128_pd(t1, t3, 0x20),
+        _mm256_permute2f128_pd(t0, t2, 0x31),
+        _mm256_permute2f128_pd(t1, t3, 0x31),
+    ]
+}
+
+#[derive(Clone, Copy)]
+struct V3 {
+    x: V,
+    y: V,
+    z: V,
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn add(a: V, b: V) -> V {
+    _mm256_add_pd(a, b)
+}
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn sub(a: V, b: V) -> V {
+    _mm256_sub_pd(a, b)
+}
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn mul(a: V, b: V) -> V {
+    _mm256_mul_pd(a, b)
+}
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn neg(a: V) -> V {
+    _mm256_xor_pd(a, _mm256_set1_pd(-0.0))
+}
+/// Lanes of `b` where `m` is set, of `a` elsewhere.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn pick(a: V, b: V, m: V) -> V {
+    _mm256_blendv_pd(a, b, m)
+}
+
+impl V3 {
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn add(self, o: V3) -> V3 {
+        V3 {
+            x: add(self.x, o.x),
+            y: add(self.y, o.y),
+            z: add(self.z, o.z),
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn sub(self, o: V3) -> V3 {
+        V3 {
+            x: sub(self.x, o.x),
+            y: sub(self.y, o.y),
+            z: sub(self.z, o.z),
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn scale(self, s: V) -> V3 {
+        V3 {
+            x: mul(self.x, s),
+            y: mul(self.y, s),
+            z: mul(self.z, s),
+        }
+    }
+    /// (x·x') + (y·y') + (z·z'), left to right, as glam's dot.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn dot(self, o: V3) -> V {
+        add(add(mul(self.x, o.x), mul(self.y, o.y)), mul(self.z, o.z))
+    }
+    /// glam's cross, operand for operand.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn cross(self, o: V3) -> V3 {
+        V3 {
+            x: sub(mul(self.y, o.z), mul(o.y, self.z)),
+            y: sub(mul(self.z, o.x), mul(o.z, self.x)),
+            z: sub(mul(self.x, o.y), mul(o.x, self.y)),
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pick(self, o: V3, m: V) -> V3 {
+        V3 {
+            x: pick(self.x, o.x, m),
+            y: pick(self.y, o.y, m),
+            z: pick(self.z, o.z, m),
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn neg(self) -> V3 {
+        V3 {
+            x: neg(self.x),
+            y: neg(self.y),
+            z: neg(self.z),
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn store(self, s: &mut Stage, c: usize, q: usize) {
+        st(s, c, q, self.x);
+        st(s, c + 1, q, self.y);
+        st(s, c + 2, q, self.z);
+    }
+}
+
+/// Velocity, spin and mass of four balls, from their 64-byte records.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn kinematics(kin: &[Kin<D3>], b: [usize; 4]) -> (V3, V3, V) {
+    let p = |l: usize| kin.as_ptr().add(b[l]) as *const f64;
+    // A record is vel (3), spin (3), mass, material word: rows of 4 at offsets 0 and 4.
+    let [vx, vy, vz, wx] = transpose(
+        _mm256_loadu_pd(p(0)),
+        _mm256_loadu_pd(p(1)),
+        _mm256_loadu_pd(p(2)),
+        _mm256_loadu_pd(p(3)),
+    );
+    let [wy, wz, m, _] = transpose(
+        _mm256_loadu_pd(p(0).add(4)),
+        _mm256_loadu_pd(p(1).add(4)),
+        _mm256_loadu_pd(p(2).add(4)),
+        _mm256_loadu_pd(p(3).add(4)),
+    );
+    (
+        V3 {
+            x: vx,
+            y: vy,
+            z: vz,
+        },
+        V3 {
+            x: wx,
+            y: wy,
+            z: wz,
+        },
+        m,
+    )
+}
+
+/// The staged contacts, four at a time.
+///
+/// # Safety
+/// AVX2 must be present; `hist` must point to the pair histories, of which the staged pairs
+/// are not written by another task meanwhile.
+#[target_feature(enable = "avx2")]
+unsafe fn kernel(
+    s: &mut Stage,
+    kin: &[Kin<D3>],
+    hist: *mut ContactHistory<D3>,
+    t: &SimdTable,
+    overlap_limit: f64,
+    dt: f64,
+) {
+    let uniform = if t.n == 1 {
+        let p = t.params[0];
+        Some([
+            splat(p[0]),
+            splat(p[1]),
+            splat(p[2]),
+            splat(p[3]),
+            splat(p[4]),
+        ])
+    } else {
+        None
+    };
+    for q in (0..s.len).step_by(4) {
+        let pv = match uniform {
+            Some(u) => u,
+            None => {
+                let law = |l: usize| &t.params[s.idx(U_LAW, q + l)];
+                let (a, b, c, d) = (law(0), law(1), law(2), law(3));
+                std::array::from_fn(|m| lanes([a[m], b[m], c[m], d[m]]))
+            }
+        };
+        group(s, q, kin, hist, t, &pv, overlap_limit, dt);
+    }
+}
+
+/// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn group(
+    s: &mut Stage,
+    q: usize,
+    kin: &[Kin<D3>],
+    hist: *mut ContactHistory<D3>,
+    t: &SimdTable,
+    pv: &[V; 5],
+    overlap_limit: f64,
+    dt: f64,
+) {
+    let cap = s.cap;
+    let u = s.u.as_ptr();
+    let idx = |c: usize| {
+        let p = u.add(c * cap + q);
+        [
+            *p as usize,
+            *p.add(1) as usize,
+            *p.add(2) as usize,
+            *p.add(3) as usize,
+        ]
+    };
+    let (bi, bj, bk) = (idx(U_I), idx(U_J), idx(U_K));
+    let zero = _mm256_setzero_pd();
+    let one = splat(1.0);
+    let half = splat(0.5);
+    let vdt = splat(dt);
+
+    // Geometry, as the scalar pair loop.
+    let d = V3 {
+        x: ld(s, C_DX, q),
+        y: ld(s, C_DX + 1, q),
+        z: ld(s, C_DX + 2, q),
+    };
+    let d2 = ld(s, C_D2, q);
+    let ri = ld(s, C_RI, q);
+    let rj = ld(s, C_RJ, q);
+    let dist = _mm256_sqrt_pd(d2);
+    let inv = _mm256_div_pd(one, dist);
+    let positive = _mm256_cmp_pd::<_CMP_GT_OQ>(dist, zero);
+    let nd = d.scale(inv);
+    let n = V3 {
+        x: pick(one, nd.x, positive),
+        y: pick(zero, nd.y, positive),
+        z: pick(zero, nd.z, positive),
+    };
+    let gap = sub(dist, add(ri, rj));
+    let hg = mul(half, gap);
+    let ai = n.scale(add(ri, hg));
+    let aj = n.scale(neg(add(rj, hg)));
+    let (vi, wi, mi) = kinematics(kin, bi);
+    let (vj, wj, mj) = kinematics(kin, bj);
+    let vc = vj.add(wj.cross(aj)).sub(vi.add(wi.cross(ai)));
+    let spin_n = mul(half, wi.add(wj).dot(n));
+
+    // History: the shear force turned with the contact plane (D3::follow_plane).
+    let h = |l: usize| &*(hist.add(bk[l]) as *const ContactHistory<D3>);
+    let fs0 = V3 {
+        x: lanes([h(0).fs.x, h(1).fs.x, h(2).fs.x, h(3).fs.x]),
+        y: lanes([h(0).fs.y, h(1).fs.y, h(2).fs.y, h(3).fs.y]),
+        z: lanes([h(0).fs.z, h(1).fs.z, h(2).fs.z, h(3).fs.z]),
+    };
+    let old_flags = [h(0).flags, h(1).flags, h(2).flags, h(3).flags];
+    let act = |l: usize| {
+        if old_flags[l] & ACTIVE != 0 {
+            f64::from_bits(u64::MAX)
+        } else {
+            0.0
+        }
+    };
+    let was_active = lanes([act(0), act(1), act(2), act(3)]);
+    let l2 = fs0.dot(fs0);
+    let vn0 = fs0.dot(n);
+    let grow = add(one, _mm256_div_pd(mul(mul(half, vn0), vn0), l2));
+    let p = fs0.sub(n.scale(vn0)).scale(grow);
+    let twist = mul(spin_n, vdt);
+    let a2 = mul(twist, twist);
+    let mut cos = sub(one, mul(half, a2));
+    let mut sin = mul(twist, sub(one, _mm256_div_pd(a2, splat(6.0))));
+    let abs = _mm256_andnot_pd(splat(-0.0), twist);
+    let small = _mm256_cmp_pd::<_CMP_LT_OQ>(abs, splat(1e-3));
+    if _mm256_movemask_pd(small) != 0b1111 {
+        let mut tw = [0.0; 4];
+        let (mut c, mut sn) = ([0.0; 4], [0.0; 4]);
+        _mm256_storeu_pd(tw.as_mut_ptr(), twist);
+        _mm256_storeu_pd(c.as_mut_ptr(), cos);
+        _mm256_storeu_pd(sn.as_mut_ptr(), sin);
+        for l in 0..4 {
+            if !(tw[l].abs() < 1e-3) {
+                (sn[l], c[l]) = tw[l].sin_cos();
+            }
+        }
+        cos = lanes(c);
+        sin = lanes(sn);
+    }
+    let turned = p.scale(cos).add(n.cross(p).scale(sin));
+    let untwisted = _mm256_cmp_pd::<_CMP_EQ_OQ>(twist, zero);
+    let followed = turned.pick(p, untwisted);
+    let empty = _mm256_cmp_pd::<_CMP_EQ_OQ>(l2, zero);
+    let followed = followed.pick(fs0, empty);
+    let vzero = V3 {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
+    let fs_old = vzero.pick(followed, was_active);
+
+    // The law (linear_force), operation for operation.
+    let param = |c: usize| pv[c];
+    let overlap = neg(gap);
+    let vn = vc.dot(n);
+    let ddn = mul(neg(vn), vdt);
+    let vt = vc.sub(n.scale(vn));
+    let dds = vt.scale(vdt);
+    let c = if t.activation {
+        let fresh_approach = _mm256_andnot_pd(was_active, _mm256_cmp_pd::<_CMP_GT_OQ>(ddn, zero));
+        pick(
+            one,
+            _mm256_min_pd(_mm256_div_pd(overlap, ddn), one),
+            fresh_approach,
+        )
+    } else {
+        one
+    };
+    let (kn, ks) = if t.deformability {
+        let (emod, kratio) = (param(0), param(1));
+        let r = _mm256_min_pd(ri, rj);
+        let area = mul(mul(splat(std::f64::consts::PI), r), r);
+        let kn = _mm256_div_pd(mul(area, emod), add(ri, rj));
+        (kn, _mm256_div_pd(kn, kratio))
+    } else {
+        (param(0), param(1))
+    };
+    let fn_el = _mm256_max_pd(mul(kn, overlap), zero);
+    let fs_trial = fs_old.sub(dds.scale(mul(ks, c)));
+    let (cn, cs) = if t.ratio {
+        let m = _mm256_div_pd(mul(mi, mj), add(mi, mj));
+        (
+            mul(mul(splat(2.0), param(3)), _mm256_sqrt_pd(mul(m, kn))),
+            mul(mul(splat(2.0), param(4)), _mm256_sqrt_pd(mul(m, ks))),
+        )
+    } else {
+        (param(3), param(4))
+    };
+    let mut fdn = mul(neg(cn), vn);
+    if t.no_tension {
+        let pulls = _mm256_cmp_pd::<_CMP_LT_OQ>(add(fn_el, fdn), zero);
+        fdn = pick(fdn, neg(fn_el), pulls);
+    }
+    let damped = _mm256_cmp_pd::<_CMP_GT_OQ>(cs, zero);
+    let mut fds = vzero.pick(vt.scale(neg(cs)), damped);
+    let fn_lim = if t.total_basis {
+        add(fn_el, fdn)
+    } else {
+        fn_el
+    };
+    let fs_max = mul(param(2), _mm256_max_pd(fn_lim, zero));
+    let t2 = fs_trial.dot(fs_trial);
+    let sliding = _mm256_cmp_pd::<_CMP_GT_OQ>(t2, mul(fs_max, fs_max));
+    let shrink = _mm256_and_pd(sliding, _mm256_cmp_pd::<_CMP_GT_OQ>(t2, zero));
+    let capped = fs_trial.scale(_mm256_div_pd(fs_max, _mm256_sqrt_pd(t2)));
+    let fs = fs_trial.pick(capped, shrink);
+    if t.slip_limited {
+        fds = fds.pick(vzero, sliding);
+    }
+    let f = n.scale(add(fn_el, fdn)).add(fs).add(fds);
+    let ti = ai.cross(f.neg()).sub(vzero);
+    let tj = aj.cross(f).add(vzero);
+
+    f.store(s, C_F, q);
+    ti.store(s, C_TI, q);
+    tj.store(s, C_TJ, q);
+    st(s, C_FNORM, q, _mm256_sqrt_pd(f.dot(f)));
+    st(s, C_GAP, q, gap);
+    // The overlap watch's test, as the scalar loop's: overlap against the smaller radius.
+    let rr = pick(rj, ri, _mm256_cmp_pd::<_CMP_LE_OQ>(ri, rj));
+    let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(
+        overlap,
+        mul(splat(overlap_limit), rr),
+    ));
+    // The new histories, lane by lane (a padding lane repeats the last contact: skipped).
+    let (mut hx, mut hy, mut hz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    _mm256_storeu_pd(hx.as_mut_ptr(), fs.x);
+    _mm256_storeu_pd(hy.as_mut_ptr(), fs.y);
+    _mm256_storeu_pd(hz.as_mut_ptr(), fs.z);
+    let slid = _mm256_movemask_pd(sliding);
+    let real = (s.len - q).min(4);
+    for (l, old) in old_flags.iter().enumerate().take(real) {
+        let sl = if slid & (1 << l) != 0 { SLIDING } else { 0 };
+        let h = &mut *hist.add(bk[l]);
+        h.fs = DVec3::new(hx[l], hy[l], hz[l]);
+        h.flags = ACTIVE | sl | (old & BONDED);
+        *s.over.get_unchecked_mut(q + l) = ((over >> l) & 1) as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::model::{ContactModel, Dashpot, FrictionBasis, NormalLaw};
+    use crate::contact::ContactTable;
+    use crate::forces::linear::linear_force;
+
+    use crate::forces::testkit::Rng;
+
+    fn tables() -> Vec<ContactTable> {
+        let mut v = Vec::new();
+        for stiff in [
+            Stiffness::Direct { kn: 2e6, ks: 7e5 },
+            Stiffness::Deformability {
+                emod: 1e8,
+                kratio: 1.7,
+            },
+        ] {
+            for (d, dash) in [
+                Dashpot::NONE,
+                Dashpot {
+                    coefficients: DashpotCoefficients::Absolute {
+                        normal: 3.0,
+                        shear: 1.0,
+                    },
+                    normal_no_tension: false,
+                    shear_slip_limited: false,
+                },
+                Dashpot::pfc(0.3, 0.2, 3),
+                Dashpot::pfc(0.7, 0.0, 1),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                // Two materials with different numbers and one shape.
+                let mut t = ContactTable::uniform(2, ContactModel::linear(1.0, 1.0, 0.4));
+                for (a, b) in [(0, 0), (0, 1), (1, 1)] {
+                    let mut m = ContactModel::linear(1.0, 1.0, 0.3 + 0.1 * (a + b) as f64);
+                    let f = 1.0 + 0.5 * (a + b) as f64;
+                    m.normal = NormalLaw::Linear(match stiff {
+                        Stiffness::Direct { kn, ks } => Stiffness::Direct {
+                            kn: kn * f,
+                            ks: ks * f,
+                        },
+                        Stiffness::Deformability { emod, kratio } => Stiffness::Deformability {
+                            emod: emod * f,
+                            kratio,
+                        },
+                    });
+                    m.dashpot = dash;
+                    m.friction_basis = if d % 2 == 0 {
+                        FrictionBasis::Total
+                    } else {
+                        FrictionBasis::Elastic
+                    };
+                    m.activation_correction = d >= 2;
+                    t.set(a, b, m);
+                }
+                v.push(t);
+            }
+        }
+        v
+    }
+
+    /// The kernel gives the scalar specialised law's bits over random contacts: fresh and
+    /// active, sticking and sliding, approaching and separating, twists inside and outside
+    /// the small-angle range, two materials, every dashpot form and both stiffness forms.
+    #[test]
+    fn kernel_is_bit_identical_to_scalar_law() {
+        if !available() {
+            eprintln!("no AVX2 on this processor: the kernel is not used here, nothing to test");
+            return;
+        }
+        let mut r = Rng(11);
+        for table in tables() {
+            let lt = LinearTable::new(&table).unwrap();
+            let t = SimdTable::new(&lt).expect("one shape");
+            let nballs = 64;
+            let kin: Vec<Kin<D3>> = (0..nballs)
+                .map(|b| Kin {
+                    vel: r.vec() * 0.5,
+                    // Spins up to ±400 rad/s: twists beyond 1e-3 rad at Δt = 1e-5 s.
+                    spin: r.vec() * if b % 3 == 0 { 400.0 } else { 20.0 },
+                    mass: 1e-3 * (1.0 + r.next()),
+                    material: (b % 2) as u32,
+                    _pad: 0,
+                })
+                .collect();
+            let radius: Vec<f64> = (0..nballs).map(|_| 0.004 + 0.002 * r.next()).collect();
+            let mut hist = Vec::new();
+            let mut s = Stage::default();
+            s.reset(203);
+            for k in 0..203 {
+                let (i, j) = (k % nballs, (k * 7 + 1) % nballs);
+                let (ri, rj) = (radius[i], radius[j]);
+                let dir = r.vec();
+                let n = dir / dir.length();
+                let d = n * ((ri + rj) * (1.0 - 0.02 * r.next()));
+                let (fs, flags) = match k % 4 {
+                    0 => (DVec3::ZERO, 0),
+                    1 => (DVec3::ZERO, ACTIVE),
+                    _ => (
+                        r.vec() * (50.0 * r.next()),
+                        ACTIVE | (k % 3 == 0) as u8 * SLIDING,
+                    ),
+                };
+                hist.push(ContactHistory::<D3> { fs, flags });
+                let law = (kin[i].material as usize * 2 + kin[j].material as usize) as u32;
+                s.push(k, i, j, law, d, d.norm2(), ri, rj);
+            }
+            s.finish();
+            let before = hist.clone();
+            unsafe { kernel(&mut s, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
+            let (mut big_twist, mut slid, mut watched) = (0, 0, 0);
+            for q in 0..s.len {
+                let (k, i, j) = (s.idx(U_K, q), s.idx(U_I, q), s.idx(U_J, q));
+                let (a, b) = (&kin[i], &kin[j]);
+                let (ri, rj) = (radius[i], radius[j]);
+                let d = s.vec3(C_DX, q);
+                let dist = d.norm2().sqrt();
+                let n = d * (1.0 / dist);
+                let gap = dist - (ri + rj);
+                let ai = n * (ri + 0.5 * gap);
+                let aj = n * (-(rj + 0.5 * gap));
+                let vc = (b.vel + b.spin.cross(aj)) - (a.vel + a.spin.cross(ai));
+                let spin_n = 0.5 * (a.spin + b.spin).dot(n);
+                let l = lt.get(a.material as u16, b.material as u16);
+                let mass = || a.mass * b.mass / (a.mass + b.mass);
+                let mut h = before[k];
+                let f = linear_force::<D3>(l, n, gap, ri, rj, vc, spin_n, mass, &mut h, 1e-5);
+                big_twist += ((spin_n * 1e-5).abs() >= 1e-3) as usize;
+                slid += (h.flags & SLIDING != 0) as usize;
+                watched += (s.over[q] != 0) as usize;
+                let ti = ai.cross(-f) - DVec3::ZERO;
+                let tj = aj.cross(f) + DVec3::ZERO;
+                let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                assert_eq!(bits(s.vec3(C_F, q)), bits(f), "force, contact {k}");
+                assert_eq!(bits(s.vec3(C_TI, q)), bits(ti), "torque on i, contact {k}");
+                assert_eq!(bits(s.vec3(C_TJ, q)), bits(tj), "torque on j, contact {k}");
+                assert_eq!(bits(hist[k].fs), bits(h.fs), "shear force, contact {k}");
+                assert_eq!(hist[k].flags, h.flags, "flags, contact {k}");
+                let rr = ri.min(rj);
+                assert_eq!(
+                    s.over[q] != 0,
+                    -gap > 0.01 * rr,
+                    "overlap watch, contact {k}"
+                );
+                assert_eq!(s.get(C_FNORM, q).to_bits(), f.length().to_bits());
+                assert_eq!(s.get(C_GAP, q).to_bits(), gap.to_bits());
+            }
+            // The cases must all occur, or the comparison proves less than it claims.
+            assert!(big_twist > 5 && slid > 5 && watched > 5 && watched < s.len);
+        }
+    }
+
+    #[test]
+    fn tables_of_mixed_shape_are_refused() {
+        let mut t = ContactTable::uniform(2, ContactModel::linear(1e6, 1e6, 0.5));
+        let mut m = ContactModel::linear(1e6, 1e6, 0.5);
+        m.dashpot = Dashpot::pfc(0.3, 0.2, 0);
+        assert!(SimdTable::new(&LinearTable::new(&t).unwrap()).is_some());
+        t.set(0, 1, m);
+        assert!(SimdTable::new(&LinearTable::new(&t).unwrap()).is_none());
+    }
+}
