@@ -90,6 +90,19 @@ pub(crate) struct Kin<D: Dim> {
     pub _pad: u32,
 }
 
+impl<D: Dim> Kin<D> {
+    #[inline]
+    pub(crate) fn new(vel: D::Vector, spin: D::Ang, mass: f64, material: u16) -> Self {
+        Kin {
+            vel,
+            spin,
+            mass,
+            material: material as u32,
+            _pad: 0,
+        }
+    }
+}
+
 impl<D: Dim> Default for Kin<D> {
     fn default() -> Self {
         Kin {
@@ -110,6 +123,7 @@ impl<D: Dim> Default for Kin<D> {
 ///
 /// With `general` false, a model table that is linear throughout, no bonds and no energy
 /// tracking run the specialised linear law ([`linear`]), which gives the same bits faster.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn pair_pass<D: Dim>(
     balls: &mut Balls<D>,
     c: &mut BallContacts<D>,
@@ -118,27 +132,26 @@ pub(crate) fn pair_pass<D: Dim>(
     energies: &mut Vec<[f64; 3]>,
     xr: &mut Vec<(D::Vector, f64)>,
     kin: &mut Vec<Kin<D>>,
+    mirrors_fresh: bool,
     general: bool,
 ) -> (OverlapWatch, Vec<BreakEvent<D>>) {
     // Centre and radius side by side: the far-pair test then reads one cache line per ball.
-    xr.resize(balls.len(), (D::Vector::ZERO, 0.0));
-    xr.par_iter_mut()
-        .zip(balls.pos.par_iter().zip(balls.radius.par_iter()))
-        .with_min_len(4096)
-        .for_each(|(o, (x, r))| *o = (*x, *r));
-    kin.resize(balls.len(), Kin::default());
-    kin.par_iter_mut()
-        .enumerate()
-        .with_min_len(4096)
-        .for_each(|(b, o)| {
-            *o = Kin {
-                vel: balls.vel[b],
-                spin: balls.spin[b],
-                mass: balls.mass[b],
-                material: balls.material[b] as u32,
-                _pad: 0,
-            }
-        });
+    // The drift pass writes these copies; they are made here only when it did not.
+    let fresh = mirrors_fresh && xr.len() == balls.len() && kin.len() == balls.len();
+    if !fresh {
+        xr.resize(balls.len(), (D::Vector::ZERO, 0.0));
+        xr.par_iter_mut()
+            .zip(balls.pos.par_iter().zip(balls.radius.par_iter()))
+            .with_min_len(4096)
+            .for_each(|(o, (x, r))| *o = (*x, *r));
+        kin.resize(balls.len(), Kin::default());
+        kin.par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(b, o)| {
+                *o = Kin::new(balls.vel[b], balls.spin[b], balls.mass[b], balls.material[b])
+            });
+    }
     if p.energy {
         energies.resize(c.i.len(), [0.0; 3]);
     }

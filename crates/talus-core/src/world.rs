@@ -166,6 +166,10 @@ pub struct World<D: Dim> {
     xr: Vec<(D::Vector, f64)>,
     #[serde(skip)]
     kin: Vec<crate::forces::Kin<D>>,
+    /// `xr` and `kin` were written by this cycle's drift pass and nothing has changed the
+    /// balls since (no rebuild, which may reorder them), so the force pass need not copy them.
+    #[serde(skip)]
+    mirrors_fresh: bool,
 }
 
 impl<D: Dim> World<D> {
@@ -198,6 +202,7 @@ impl<D: Dim> World<D> {
             ball_energy: vec![],
             xr: vec![],
             kin: vec![],
+            mirrors_fresh: false,
         }
     }
 
@@ -226,6 +231,7 @@ impl<D: Dim> World<D> {
     }
 
     fn rebuild(&mut self) {
+        self.mirrors_fresh = false;
         let t0 = Instant::now();
         let skin = self.default_skin();
         self.skin = skin;
@@ -299,6 +305,7 @@ impl<D: Dim> World<D> {
             &mut self.pair_energy,
             &mut self.xr,
             &mut self.kin,
+            std::mem::take(&mut self.mirrors_fresh),
             self.composed_law_only,
         );
         if !breaks.is_empty() {
@@ -448,6 +455,12 @@ impl<D: Dim> World<D> {
         // rebuild on the way.
         let refp = &self.ref_pos;
         let have_ref = refp.len() == b.pos.len();
+        // The force pass's per-ball copies (centre and radius; velocities, mass and material)
+        // are written here, where the new values are at hand, saving it a pass over the balls.
+        let n = b.pos.len();
+        self.xr.resize(n, (D::Vector::ZERO, 0.0));
+        self.kin.resize(n, crate::forces::Kin::default());
+        let (radius, mass, material) = (&b.radius, &b.mass, &b.material);
         let max_d2 = b
             .vel
             .par_iter_mut()
@@ -455,14 +468,17 @@ impl<D: Dim> World<D> {
             .zip(b.pos.par_iter_mut())
             .zip(b.disp.par_iter_mut())
             .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
+            .zip(self.xr.par_iter_mut().zip(self.kin.par_iter_mut()))
             .enumerate()
             .with_min_len(1024)
-            .map(|(k, ((((v, w), x), d), (a, aw)))| {
+            .map(|(k, (((((v, w), x), d), (a, aw)), (xr, kin)))| {
                 *v += *a * h;
                 *w += *aw * h;
                 let dx = *v * dt;
                 *x += dx;
                 *d += dx;
+                *xr = (*x, radius[k]);
+                *kin = crate::forces::Kin::new(*v, *w, mass[k], material[k]);
                 if have_ref {
                     (*x - refp[k]).norm2()
                 } else {
@@ -475,6 +491,7 @@ impl<D: Dim> World<D> {
         }
         self.time += dt;
         self.steps += 1;
+        self.mirrors_fresh = true;
         self.timers.integrate += t0.elapsed().as_secs_f64();
         if !have_ref || self.displaced_beyond_skin(max_d2) {
             self.rebuild();
