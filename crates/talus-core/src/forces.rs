@@ -149,7 +149,12 @@ pub(crate) fn pair_pass<D: Dim>(
             .enumerate()
             .with_min_len(4096)
             .for_each(|(b, o)| {
-                *o = Kin::new(balls.vel[b], balls.spin[b], balls.mass[b], balls.material[b])
+                *o = Kin::new(
+                    balls.vel[b],
+                    balls.spin[b],
+                    balls.mass[b],
+                    balls.material[b],
+                )
             });
     }
     if p.energy {

@@ -138,11 +138,15 @@ impl Stage {
     }
     #[inline(always)]
     fn get(&self, c: usize, q: usize) -> f64 {
-        self.x[c * self.cap + q]
+        assert!(q < self.cap);
+        // SAFETY: q < cap (asserted) and every column c < NCOL holds cap values.
+        unsafe { *self.x.get_unchecked(c * self.cap + q) }
     }
     #[inline(always)]
     fn idx(&self, c: usize, q: usize) -> usize {
-        self.u[c * self.cap + q] as usize
+        assert!(q < self.cap);
+        // SAFETY: as for `get`, for the four index columns.
+        unsafe { *self.u.get_unchecked(c * self.cap + q) as usize }
     }
     #[inline(always)]
     fn vec3(&self, c: usize, q: usize) -> DVec3 {
@@ -268,37 +272,26 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 if MAG {
                     gb.fill(0.0);
                 }
+                // Ball i's sum takes its pairs' shares in pair order after the shares from
+                // earlier balls' pairs, as in the scalar loop (which holds it in a register).
                 let mut watch = OverlapWatch::default();
-                let mut q = 0;
-                for i in base..end {
-                    if q == s.len || s.idx(U_I, q) != i {
-                        continue;
-                    }
-                    let mut fi = fb[i - base];
-                    let mut ti = mb[i - base];
-                    let mut mag = if MAG { gb[i - base] } else { 0.0 };
-                    while q < s.len && s.idx(U_I, q) == i {
-                        let (k, j) = (s.idx(U_K, q), s.idx(U_J, q));
-                        let f = s.vec3(C_F, q);
-                        let tj = s.vec3(C_TJ, q);
-                        fi -= f;
-                        ti += s.vec3(C_TI, q);
-                        let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
-                        mag += fnorm;
-                        // The kernel wrote the pair's history, which is active, so not fresh.
-                        let sums = (&mut *fb, &mut *mb, &mut *gb);
-                        let share = PairForce { f, tj };
-                        share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
-                        if s.over[q] != 0 {
-                            let (gap, ri, rj) = (s.get(C_GAP, q), s.get(C_RI, q), s.get(C_RJ, q));
-                            watch_overlap(&mut watch, gap, (i, ri), (j, rj));
-                        }
-                        q += 1;
-                    }
-                    fb[i - base] = fi;
-                    mb[i - base] = ti;
+                for q in 0..s.len {
+                    let (i, j, k) = (s.idx(U_I, q), s.idx(U_J, q), s.idx(U_K, q));
+                    let f = s.vec3(C_F, q);
+                    let tj = s.vec3(C_TJ, q);
+                    fb[i - base] -= f;
+                    mb[i - base] += s.vec3(C_TI, q);
+                    let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
                     if MAG {
-                        gb[i - base] = mag;
+                        gb[i - base] += fnorm;
+                    }
+                    // The kernel wrote the pair's history, which is active, so not fresh.
+                    let sums = (&mut *fb, &mut *mb, &mut *gb);
+                    let share = PairForce { f, tj };
+                    share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
+                    if s.over[q] != 0 {
+                        let (gap, ri, rj) = (s.get(C_GAP, q), s.get(C_RI, q), s.get(C_RJ, q));
+                        watch_overlap(&mut watch, gap, (i, ri), (j, rj));
                     }
                 }
                 watch
