@@ -1,5 +1,8 @@
 //! Ball cell grid: cells keyed by packed integer coordinates, balls sorted by key, so memory
-//! grows with the number of balls and not with the size of the domain.
+//! grows with the number of balls and not with the size of the domain. When the balls' box
+//! holds few cells per ball (the usual case), the grid also keeps a dense table of where each
+//! cell's balls start, built by a counting sort, so that finding a row of cells is one lookup
+//! instead of a binary search; the ball order is the same either way.
 
 const BITS: u32 = 21;
 const MAXC: i64 = (1 << BITS) - 1;
@@ -17,7 +20,19 @@ pub struct BallGrid {
     pub keys: Vec<u64>,
     /// Ball index of each sorted key.
     pub order: Vec<u32>,
+    /// Dense cell table, when the box is small enough.
+    dense: Option<Dense>,
 }
+
+/// Cells x + nx (y + ny z) of the balls' box; the balls of cell c are
+/// `order[start[c]..start[c + 1]]`.
+struct Dense {
+    n: [i64; 3],
+    start: Vec<u32>,
+}
+
+/// The dense table may have this many cells per ball (plus a constant) at most.
+const DENSE_CELLS_PER_BALL: usize = 8;
 
 impl BallGrid {
     /// Grid of cell size `cell` over the given ball centres (padded to three components).
@@ -38,6 +53,16 @@ impl BallGrid {
         if !pos.is_empty() {
             origin[..dim].copy_from_slice(&lo[..dim]);
         }
+        let mut n = [1i64; 3];
+        for i in 0..dim {
+            if !pos.is_empty() {
+                n[i] = ((hi[i] - lo[i]) / cell).floor() as i64 + 1;
+            }
+        }
+        let ncells = n.iter().map(|&x| x as u128).product::<u128>();
+        if !pos.is_empty() && ncells <= (DENSE_CELLS_PER_BALL * pos.len() + 4096) as u128 {
+            return Self::build_dense(pos, cell, dim, origin, n);
+        }
         let mut pairs: Vec<(u64, u32)> = pos
             .iter()
             .enumerate()
@@ -57,6 +82,42 @@ impl BallGrid {
             dim,
             keys,
             order,
+            dense: None,
+        }
+    }
+
+    /// Counting sort into the dense table. Balls of one cell keep their index order, as the
+    /// sort of (key, index) pairs above gives them.
+    fn build_dense(pos: &[[f64; 3]], cell: f64, dim: usize, origin: [f64; 3], n: [i64; 3]) -> Self {
+        let ncells = (n[0] * n[1] * n[2]) as usize;
+        let id = |p: &[f64; 3]| {
+            let mut c = [0i64; 3];
+            for i in 0..dim {
+                c[i] = (((p[i] - origin[i]) / cell).floor() as i64).clamp(0, n[i] - 1);
+            }
+            (c[0] + n[0] * (c[1] + n[1] * c[2])) as usize
+        };
+        let ids: Vec<u32> = pos.iter().map(|p| id(p) as u32).collect();
+        let mut start = vec![0u32; ncells + 1];
+        for &c in &ids {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..ncells {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; pos.len()];
+        for (k, &c) in ids.iter().enumerate() {
+            order[fill[c as usize] as usize] = k as u32;
+            fill[c as usize] += 1;
+        }
+        BallGrid {
+            cell,
+            origin,
+            dim,
+            keys: Vec::new(),
+            order,
+            dense: Some(Dense { n, start }),
         }
     }
 
@@ -73,6 +134,38 @@ impl BallGrid {
     #[inline]
     pub fn for_each_near(&self, p: [f64; 3], mut f: impl FnMut(u32)) {
         let c = self.coords(p);
+        if let Some(d) = &self.dense {
+            let [nx, ny, nz] = d.n;
+            let zs = if self.dim == 3 {
+                c[2] - 1..=c[2] + 1
+            } else {
+                0..=0
+            };
+            for z in zs {
+                if z < 0 || z >= nz {
+                    continue;
+                }
+                for y in c[1] - 1..=c[1] + 1 {
+                    if y < 0 || y >= ny {
+                        continue;
+                    }
+                    // The row's cells x0..=x1 are consecutive in the table.
+                    let (x0, x1) = ((c[0] - 1).max(0), (c[0] + 1).min(nx - 1));
+                    if x0 > x1 {
+                        continue;
+                    }
+                    let row = nx * (y + ny * z);
+                    let (a, b) = (
+                        d.start[(row + x0) as usize],
+                        d.start[(row + x1 + 1) as usize],
+                    );
+                    for &j in &self.order[a as usize..b as usize] {
+                        f(j);
+                    }
+                }
+            }
+            return;
+        }
         let (zr, yr) = if self.dim == 3 {
             (-1..=1, -1..=1)
         } else {
@@ -100,5 +193,58 @@ impl BallGrid {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dense table and the sorted keys give the same ball order and the same neighbours,
+    /// in the same order, for every ball (3D and 2D), and a sparse box falls back to keys.
+    #[test]
+    fn dense_and_keyed_grids_agree() {
+        let mut s = 12345u64;
+        let mut r = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for dim in [3, 2] {
+            let pos: Vec<[f64; 3]> = (0..3000)
+                .map(|_| {
+                    let z = if dim == 3 { r() } else { 0.0 };
+                    [r() * 0.7 - 0.2, r() * 0.4, z * 0.3]
+                })
+                .collect();
+            let dense = BallGrid::build(&pos, 0.03, dim);
+            assert!(dense.dense.is_some());
+            let mut keyed = BallGrid::build(&pos, 0.03, dim);
+            // The keyed form of the same grid, built as a sparse box would be.
+            let mut pairs: Vec<(u64, u32)> = pos
+                .iter()
+                .enumerate()
+                .map(|(k, p)| (key(keyed.coords(*p)), k as u32))
+                .collect();
+            pairs.sort_unstable();
+            (keyed.keys, keyed.order) = pairs.into_iter().unzip();
+            keyed.dense = None;
+            assert_eq!(dense.order, keyed.order);
+            for p in pos.iter().step_by(7) {
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                dense.for_each_near(*p, |j| a.push(j));
+                keyed.for_each_near(*p, |j| b.push(j));
+                assert!(!a.is_empty());
+                assert_eq!(a, b);
+            }
+        }
+        // Two far clusters: a box of many cells per ball takes the keyed form.
+        let far = vec![[0.0, 0.0, 0.0], [1000.0, 1000.0, 1000.0]];
+        let g = BallGrid::build(&far, 0.01, 3);
+        assert!(g.dense.is_none());
+        let mut near = Vec::new();
+        g.for_each_near(far[1], |j| near.push(j));
+        assert_eq!(near, vec![1]);
     }
 }
