@@ -57,6 +57,10 @@ impl Vector for f64 {
     const DOF: usize = 1;
     const ZERO: Self = 0.0;
     #[inline]
+    fn is_finite_vec(self) -> bool {
+        self.is_finite()
+    }
+    #[inline]
     fn dot(self, o: Self) -> f64 {
         self * o
     }
@@ -84,6 +88,11 @@ impl Vector for DVec2 {
     const DOF: usize = 2;
     const ZERO: Self = DVec2::ZERO;
     #[inline]
+    fn is_finite_vec(self) -> bool {
+        // x − x is 0 for a finite x and NaN otherwise: one comparison, no branch per component.
+        (self.x - self.x) + (self.y - self.y) == 0.0
+    }
+    #[inline]
     fn dot(self, o: Self) -> f64 {
         DVec2::dot(self, o)
     }
@@ -110,6 +119,11 @@ impl Vector for DVec2 {
 impl Vector for DVec3 {
     const DOF: usize = 3;
     const ZERO: Self = DVec3::ZERO;
+    #[inline]
+    fn is_finite_vec(self) -> bool {
+        // As for DVec2.
+        (self.x - self.x) + (self.y - self.y) + (self.z - self.z) == 0.0
+    }
     #[inline]
     fn dot(self, o: Self) -> f64 {
         DVec3::dot(self, o)
@@ -544,6 +558,21 @@ pub fn det_sum_n(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn finiteness_of_vectors() {
+        assert!(DVec3::new(1e308, -1e308, 0.0).is_finite_vec());
+        assert!(DVec2::new(-0.0, 5e-324).is_finite_vec());
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for k in 0..3 {
+                let mut v = DVec3::new(1.0, 2.0, 3.0);
+                v[k] = bad;
+                assert!(!v.is_finite_vec(), "{v:?}");
+            }
+            assert!(!DVec2::new(0.0, bad).is_finite_vec());
+            assert!(!bad.is_finite_vec());
+        }
+    }
 
     #[test]
     fn rotate_tangent_keeps_length_and_plane_3d() {
