@@ -289,6 +289,7 @@ impl Fragments {
 
 /// Point contact k at bond record `idx` (hot flag, cold index, state byte).
 fn attach_bond<D: Dim>(c: &mut BallContacts<D>, k: usize, idx: u32) {
+    c.ensure_extra();
     c.extra[k].bond = idx;
     c.hist[k].flags |= BONDED_FLAG;
     c.state[k] |= STATE_HIST;
@@ -357,7 +358,7 @@ impl<D: Dim> World<D> {
         let mut added = 0;
         for k in 0..self.contacts.len() {
             let (i, j) = (self.contacts.i[k] as usize, self.contacts.j[k] as usize);
-            if self.contacts.extra[k].bond != NO_BOND {
+            if self.contacts.extra_at(k).bond != NO_BOND {
                 continue;
             }
             let gap = (b.pos[j] - b.pos[i]).norm() - b.radius[i] - b.radius[j];
@@ -447,7 +448,7 @@ impl<D: Dim> World<D> {
             let Some(jn) = set.cut(b.pos[i], b.pos[j]) else {
                 continue;
             };
-            let old = self.contacts.extra[k].bond;
+            let old = self.contacts.extra_at(k).bond;
             if old != NO_BOND {
                 let ob = &mut self.bonds.bonds[old as usize];
                 if ob.kind == BondKind::Joint {
@@ -484,7 +485,7 @@ impl<D: Dim> World<D> {
         let b = &self.balls;
         let c = &mut self.contacts;
         for k in 0..c.i.len() {
-            if c.extra[k].bond != NO_BOND {
+            if c.extra_at(k).bond != NO_BOND {
                 continue;
             }
             let (i, j) = (c.i[k] as usize, c.j[k] as usize);
@@ -653,7 +654,7 @@ impl<D: Dim> World<D> {
         let b = &self.balls;
         let mut out = Vec::new();
         for k in 0..c.i.len() {
-            let bi = c.extra[k].bond;
+            let bi = c.extra_at(k).bond;
             if bi == NO_BOND {
                 continue;
             }

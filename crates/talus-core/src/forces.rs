@@ -165,6 +165,10 @@ pub(crate) fn pair_pass<D: Dim>(
     } else {
         LinearTable::new(p.models)
     };
+    if fast.is_none() {
+        // The composed law reads and writes each pair's cold record.
+        c.ensure_extra();
+    }
     let mut force = std::mem::take(&mut balls.force);
     let mut moment = std::mem::take(&mut balls.moment);
     let mut fmag = std::mem::take(&mut balls.force_mag);
@@ -414,7 +418,16 @@ where
                             continue;
                         }
                     }
-                    let (h, x) = unsafe { (v.hist.get(k), v.extra.get(k)) };
+                    // The specialised law has no cold record (and the list may store none).
+                    let mut no_extra = ContactExtra::default();
+                    let (h, x) = unsafe {
+                        let x = if GENERAL {
+                            v.extra.get(k)
+                        } else {
+                            &mut no_extra
+                        };
+                        (v.hist.get(k), x)
+                    };
                     let dist = d2.sqrt();
                     let n = if dist > 0.0 {
                         d * (1.0 / dist)

@@ -28,7 +28,10 @@ pub struct BallContacts<D: Dim> {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
     pub hist: Vec<ContactHistory<D>>,
-    /// Cold per-pair state (rolling moment, incremental normal force, bond index).
+    /// Cold per-pair state (rolling moment, incremental normal force, bond index): either one
+    /// per pair, or empty while every pair's is the default (the linear law without bonds
+    /// never needs it, and it is the largest per-pair record). Read it with
+    /// [`BallContacts::extra_at`]; [`BallContacts::ensure_extra`] makes it one per pair.
     pub extra: Vec<ContactExtra<D>>,
     /// Ball j's share of each pair that reaches into a later force block, by slot: the
     /// slots of ball b are `xstart[b]..xstart[b+1]`, in pair order. A slot holds zero while
@@ -154,11 +157,19 @@ impl<D: Dim> BallContacts<D> {
                 this.merge(&pairs[n0..n1], o0..o1)
             })
             .collect();
+        // The old lists and the candidates are spent: free them before the merged parts are
+        // joined, so that the peak holds two copies of the list, not three.
+        let dense = !self.extra.is_empty();
+        drop(pairs);
+        self.i = Vec::new();
+        self.j = Vec::new();
+        self.hist = Vec::new();
+        self.extra = Vec::new();
         let cap = parts.iter().map(|m| m.i.len()).sum();
         let mut ni = Vec::with_capacity(cap);
         let mut nj = Vec::with_capacity(cap);
         let mut nh = Vec::with_capacity(cap);
-        let mut nx = Vec::with_capacity(cap);
+        let mut nx = Vec::with_capacity(if dense { cap } else { 0 });
         for m in parts {
             ni.extend(m.i);
             nj.extend(m.j);
@@ -185,15 +196,23 @@ impl<D: Dim> BallContacts<D> {
             i: Vec::with_capacity(pairs.len()),
             j: Vec::with_capacity(pairs.len()),
             hist: Vec::with_capacity(pairs.len()),
-            extra: Vec::with_capacity(pairs.len()),
+            extra: Vec::with_capacity(if self.extra.is_empty() {
+                0
+            } else {
+                pairs.len()
+            }),
         };
         let mut o = old.start;
+        // Without per-pair records the merged list has none either.
+        let dense = !self.extra.is_empty();
         let keep_old = |m: &mut Merged<D>, o: usize| {
             if self.hist[o].is_bonded() {
                 m.i.push(self.i[o]);
                 m.j.push(self.j[o]);
                 m.hist.push(self.hist[o]);
-                m.extra.push(self.extra[o]);
+                if dense {
+                    m.extra.push(self.extra[o]);
+                }
             }
         };
         for &(i, j) in pairs {
@@ -206,11 +225,15 @@ impl<D: Dim> BallContacts<D> {
             m.j.push(j);
             if o < old.end && pair_key(self.i[o], self.j[o]) == key {
                 m.hist.push(self.hist[o]);
-                m.extra.push(self.extra[o]);
+                if dense {
+                    m.extra.push(self.extra[o]);
+                }
                 o += 1;
             } else {
                 m.hist.push(ContactHistory::default());
-                m.extra.push(ContactExtra::default());
+                if dense {
+                    m.extra.push(ContactExtra::default());
+                }
             }
         }
         while o < old.end {
@@ -218,6 +241,20 @@ impl<D: Dim> BallContacts<D> {
             o += 1;
         }
         m
+    }
+
+    /// Pair k's cold state (the default while none is stored).
+    #[inline]
+    pub fn extra_at(&self, k: usize) -> ContactExtra<D> {
+        self.extra.get(k).copied().unwrap_or_default()
+    }
+
+    /// Store one cold record per pair (defaults), before anything writes one.
+    pub fn ensure_extra(&mut self) {
+        if self.extra.len() != self.i.len() {
+            debug_assert!(self.extra.is_empty());
+            self.extra = vec![ContactExtra::default(); self.i.len()];
+        }
     }
 
     fn build_csr(&mut self, nballs: usize) {
@@ -255,14 +292,16 @@ impl<D: Dim> BallContacts<D> {
             Vec::with_capacity(self.i.len());
         for k in 0..self.i.len() {
             if let (Some(a), Some(b)) = (map[self.i[k] as usize], map[self.j[k] as usize]) {
-                v.push((a.min(b), a.max(b), self.hist[k], self.extra[k]));
+                v.push((a.min(b), a.max(b), self.hist[k], self.extra_at(k)));
             }
         }
         v.sort_unstable_by_key(|x| pair_key(x.0, x.1));
         self.i = v.iter().map(|x| x.0).collect();
         self.j = v.iter().map(|x| x.1).collect();
         self.hist = v.iter().map(|x| x.2).collect();
-        self.extra = v.iter().map(|x| x.3).collect();
+        if !self.extra.is_empty() {
+            self.extra = v.iter().map(|x| x.3).collect();
+        }
         self.state = self
             .hist
             .iter()
@@ -411,6 +450,33 @@ mod tests {
     /// The range-parallel merge carries every surviving pair's history, keeps old bonded
     /// pairs that are no longer candidates, gives new pairs fresh histories, and stays sorted,
     /// across many ranges of first balls.
+    /// The cold records stay unstored through rebuilds and remaps while no pair needs one;
+    /// once stored, they follow their pairs like the history does.
+    #[test]
+    fn cold_records_are_stored_only_when_needed() {
+        let mut c = BallContacts::<D3>::default();
+        c.rebuild(vec![(0, 1), (0, 2), (1, 2)], 3);
+        assert!(c.extra.is_empty());
+        assert_eq!(c.extra_at(1).bond, ContactExtra::<D3>::default().bond);
+        c.remap(&[Some(2), Some(1), Some(0)], 3);
+        c.rebuild(vec![(0, 1), (1, 2)], 3);
+        assert!(c.extra.is_empty(), "no pair needed one");
+        c.ensure_extra();
+        assert_eq!(c.extra.len(), c.len());
+        let k = (0..c.len()).find(|&k| (c.i[k], c.j[k]) == (1, 2)).unwrap();
+        c.extra[k].bond = 7;
+        c.rebuild(vec![(0, 2), (1, 2)], 3);
+        assert_eq!(c.extra.len(), c.len());
+        let k = (0..c.len()).find(|&k| (c.i[k], c.j[k]) == (1, 2)).unwrap();
+        assert_eq!(c.extra_at(k).bond, 7, "carried with its pair");
+        let k = (0..c.len()).find(|&k| (c.i[k], c.j[k]) == (0, 2)).unwrap();
+        assert_eq!(
+            c.extra_at(k).bond,
+            crate::contact::law::NO_BOND,
+            "a new pair starts fresh"
+        );
+    }
+
     #[test]
     fn rebuild_merge_keeps_history_and_bonded_pairs() {
         use crate::contact::law::{ACTIVE, BONDED};
