@@ -88,6 +88,7 @@ impl Vector for DVec2 {
     const DOF: usize = 2;
     const ZERO: Self = DVec2::ZERO;
     #[inline]
+    #[allow(clippy::eq_op)] // x − x is the test itself
     fn is_finite_vec(self) -> bool {
         // x − x is 0 for a finite x and NaN otherwise: one comparison, no branch per component.
         (self.x - self.x) + (self.y - self.y) == 0.0
@@ -120,6 +121,7 @@ impl Vector for DVec3 {
     const DOF: usize = 3;
     const ZERO: Self = DVec3::ZERO;
     #[inline]
+    #[allow(clippy::eq_op)] // x − x is the test itself
     fn is_finite_vec(self) -> bool {
         // As for DVec2.
         (self.x - self.x) + (self.y - self.y) + (self.z - self.z) == 0.0

@@ -205,6 +205,7 @@ impl Stage {
 
 /// The pair loop of [`super::block_pass`] for the specialised linear law in 3D with the
 /// kernel. Same results, bit for bit.
+#[allow(clippy::needless_range_loop)] // pair index k addresses several arrays
 pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
     let nb = v.xr.len();
     let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
@@ -526,6 +527,7 @@ unsafe fn kernel(
 /// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers.
 #[inline]
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 unsafe fn group(
     s: &mut Stage,
     q: usize,
@@ -613,7 +615,8 @@ unsafe fn group(
         _mm256_storeu_pd(c.as_mut_ptr(), cos);
         _mm256_storeu_pd(sn.as_mut_ptr(), sin);
         for l in 0..4 {
-            if !(tw[l].abs() < 1e-3) {
+            // The scalar law's test, NaN included: outside `abs < 1e-3`.
+            if tw[l].abs().partial_cmp(&1e-3) != Some(std::cmp::Ordering::Less) {
                 (sn[l], c[l]) = tw[l].sin_cos();
             }
         }
@@ -824,7 +827,7 @@ mod tests {
                     1 => (DVec3::ZERO, ACTIVE),
                     _ => (
                         r.vec() * (50.0 * r.next()),
-                        ACTIVE | (k % 3 == 0) as u8 * SLIDING,
+                        ACTIVE | ((k % 3 == 0) as u8 * SLIDING),
                     ),
                 };
                 hist.push(ContactHistory::<D3> { fs, flags });
