@@ -149,37 +149,16 @@ pub(crate) fn linear_force<D: Dim>(
 mod tests {
     use super::*;
     use crate::contact::law::{evaluate, ContactExtra, PairState};
-    use crate::contact::model::{Dashpot, FrictionBasis};
+    use crate::contact::model::FrictionBasis;
     use crate::math::{D2, D3};
     use glam::{DVec2, DVec3};
 
-    use crate::forces::testkit::Rng;
+    use crate::forces::testkit::{dashpots, stiffnesses, Rng};
 
     fn models() -> Vec<ContactModel> {
         let mut v = Vec::new();
-        for (k, stiff) in [
-            Stiffness::Direct { kn: 2e6, ks: 7e5 },
-            Stiffness::Deformability {
-                emod: 1e8,
-                kratio: 1.7,
-            },
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            for dash in [
-                Dashpot::NONE,
-                Dashpot {
-                    coefficients: DashpotCoefficients::Absolute {
-                        normal: 3.0,
-                        shear: 1.0,
-                    },
-                    normal_no_tension: false,
-                    shear_slip_limited: false,
-                },
-                Dashpot::pfc(0.3, 0.2, 3),
-                Dashpot::pfc(0.7, 0.0, 1),
-            ] {
+        for (k, stiff) in stiffnesses().into_iter().enumerate() {
+            for dash in dashpots() {
                 let mut m = ContactModel::linear(1.0, 1.0, 0.4);
                 m.normal = NormalLaw::Linear(stiff);
                 m.dashpot = dash;

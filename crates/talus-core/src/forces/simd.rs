@@ -731,33 +731,12 @@ mod tests {
     use crate::contact::ContactTable;
     use crate::forces::linear::linear_force;
 
-    use crate::forces::testkit::Rng;
+    use crate::forces::testkit::{dashpots, stiffnesses, Rng};
 
     fn tables() -> Vec<ContactTable> {
         let mut v = Vec::new();
-        for stiff in [
-            Stiffness::Direct { kn: 2e6, ks: 7e5 },
-            Stiffness::Deformability {
-                emod: 1e8,
-                kratio: 1.7,
-            },
-        ] {
-            for (d, dash) in [
-                Dashpot::NONE,
-                Dashpot {
-                    coefficients: DashpotCoefficients::Absolute {
-                        normal: 3.0,
-                        shear: 1.0,
-                    },
-                    normal_no_tension: false,
-                    shear_slip_limited: false,
-                },
-                Dashpot::pfc(0.3, 0.2, 3),
-                Dashpot::pfc(0.7, 0.0, 1),
-            ]
-            .into_iter()
-            .enumerate()
-            {
+        for stiff in stiffnesses() {
+            for (d, dash) in dashpots().into_iter().enumerate() {
                 // Two materials with different numbers and one shape.
                 let mut t = ContactTable::uniform(2, ContactModel::linear(1.0, 1.0, 0.4));
                 for (a, b) in [(0, 0), (0, 1), (1, 1)] {
