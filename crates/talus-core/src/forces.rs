@@ -396,22 +396,7 @@ where
                             h.is_bonded() || (energy && h.is_active())
                         };
                         if !keep {
-                            // Far pair: touch only the state byte unless something must be
-                            // forgotten.
-                            if *st != 0 {
-                                if *st & STATE_OUT != 0 {
-                                    // SAFETY: a slot belongs to exactly one pair.
-                                    unsafe {
-                                        *v.out.get(v.xslot[k] as usize) = PairForce::default()
-                                    };
-                                }
-                                let h = unsafe { v.hist.get(k) };
-                                *h = ContactHistory {
-                                    fs: D::Vector::ZERO,
-                                    flags: h.flags & BONDED,
-                                };
-                                *st = if h.is_fresh() { 0 } else { STATE_HIST };
-                            }
+                            forget_far(v, k, st);
                             if energy {
                                 unsafe { *v.en.get(k) = [0.0; 3] };
                             }
@@ -483,6 +468,25 @@ where
                 (worse(wa, wb), ea)
             },
         )
+}
+
+/// A pair that does not touch: its slot zeroed and its shear history forgotten (the bond
+/// flag kept). Only the state byte is read when there is nothing to forget.
+#[inline(always)]
+fn forget_far<D: Dim>(v: &Views<D>, k: usize, st: &mut u8) {
+    if *st != 0 {
+        if *st & STATE_OUT != 0 {
+            // SAFETY: a slot belongs to exactly one pair, and pair k to this task.
+            unsafe { *v.out.get(v.xslot[k] as usize) = PairForce::default() };
+        }
+        // SAFETY: as above.
+        let h = unsafe { v.hist.get(k) };
+        *h = ContactHistory {
+            fs: D::Vector::ZERO,
+            flags: h.flags & BONDED,
+        };
+        *st = if h.is_fresh() { 0 } else { STATE_HIST };
+    }
 }
 
 /// Ball j's share of pair k: added to the block's sums (force, moment, Σ|F|; `sums` hold

@@ -15,10 +15,10 @@
 //! against the composed law). A twist larger than the small-angle series' range takes the
 //! scalar sine and cosine for its lane.
 
-use super::{share_j, watch_overlap, worse, Kin, OverlapWatch, Views, FORCE_BLOCK};
+use super::{forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views, FORCE_BLOCK};
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
-use crate::detect::{PairForce, STATE_HIST, STATE_OUT};
+use crate::detect::{PairForce, STATE_HIST};
 use crate::math::{Vector, D3};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -229,21 +229,7 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                         let rs = ri + rj;
                         if d2 >= rs * rs {
                             // SAFETY: pair k belongs to ball i's range only.
-                            let st = unsafe { v.state.get(k) };
-                            if *st != 0 {
-                                if *st & STATE_OUT != 0 {
-                                    // SAFETY: a slot belongs to exactly one pair.
-                                    unsafe {
-                                        *v.out.get(v.xslot[k] as usize) = PairForce::default()
-                                    };
-                                }
-                                let h = unsafe { v.hist.get(k) };
-                                *h = ContactHistory {
-                                    fs: DVec3::ZERO,
-                                    flags: h.flags & BONDED,
-                                };
-                                *st = if h.is_fresh() { 0 } else { STATE_HIST };
-                            }
+                            forget_far(v, k, unsafe { v.state.get(k) });
                             continue;
                         }
                         let law = if t.n == 1 {
