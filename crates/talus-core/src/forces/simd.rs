@@ -91,19 +91,33 @@ impl SimdTable {
     }
 }
 
-/// A block's touching contacts, one column per quantity (padded to a multiple of four), in
-/// one allocation per thread that only grows.
+/// Touching contacts staged for the kernel, in groups of four (one lane each): a group holds
+/// each quantity's four lanes side by side, so that the three phases stream through one
+/// small, contiguous buffer. (One long column per quantity put every column at the same
+/// power-of-two stride: a dozen streams fell into the same cache sets and evicted each
+/// other, about four level-1 misses per pair.) One buffer per thread, which only grows.
 #[derive(Default)]
 pub(crate) struct Stage {
     len: usize,
-    cap: usize,
-    /// f64 columns: see the `C_*` indices.
-    x: Vec<f64>,
-    /// Pair k, ball i, ball j, law index.
-    u: Vec<u32>,
-    /// 1 where the overlap exceeds the watch's limit.
-    over: Vec<u8>,
+    g: Vec<Group>,
 }
+
+/// Four contacts: f64 quantities (see the `C_*` indices), indices (`U_*`), and the
+/// overlap-watch flags, lane by lane.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+struct Group {
+    x: [[f64; 4]; NCOL],
+    u: [[u32; 4]; 4],
+    /// 1 where the overlap exceeds the watch's limit.
+    over: [u8; 4],
+}
+
+const EMPTY: Group = Group {
+    x: [[0.0; 4]; NCOL],
+    u: [[0; 4]; 4],
+    over: [0; 4],
+};
 
 const C_DX: usize = 0;
 const C_D2: usize = 3;
@@ -120,6 +134,10 @@ const U_I: usize = 1;
 const U_J: usize = 2;
 const U_LAW: usize = 3;
 
+/// Balls whose pairs are staged at once: their groups (about 70 for 64 balls of a dense
+/// packing, 45 KB) stay in the level-1 and level-2 caches between the three phases.
+const STAGE_BALLS: usize = 64;
+
 thread_local! {
     static STAGE: std::cell::RefCell<Stage> = std::cell::RefCell::new(Stage::default());
 }
@@ -127,30 +145,41 @@ thread_local! {
 impl Stage {
     /// Empty, with room for `n` contacts and the padding.
     fn reset(&mut self, n: usize) {
-        let want = n + 4;
-        if want > self.cap {
-            self.cap = want.next_power_of_two();
-            self.x = vec![0.0; NCOL * self.cap];
-            self.u = vec![0; 4 * self.cap];
-            self.over = vec![0; self.cap];
+        let want = n.div_ceil(4) + 1;
+        if want > self.g.len() {
+            self.g.resize(want.next_power_of_two(), EMPTY);
         }
         self.len = 0;
     }
     #[inline(always)]
+    fn group(&self, q: usize) -> &Group {
+        assert!(q / 4 < self.g.len());
+        // SAFETY: in bounds (asserted).
+        unsafe { self.g.get_unchecked(q / 4) }
+    }
+    #[inline(always)]
+    fn group_mut(&mut self, q: usize) -> &mut Group {
+        assert!(q / 4 < self.g.len());
+        // SAFETY: in bounds (asserted).
+        unsafe { self.g.get_unchecked_mut(q / 4) }
+    }
+    #[inline(always)]
     fn get(&self, c: usize, q: usize) -> f64 {
-        assert!(q < self.cap);
-        // SAFETY: q < cap (asserted) and every column c < NCOL holds cap values.
-        unsafe { *self.x.get_unchecked(c * self.cap + q) }
+        self.group(q).x[c][q % 4]
     }
     #[inline(always)]
     fn idx(&self, c: usize, q: usize) -> usize {
-        assert!(q < self.cap);
-        // SAFETY: as for `get`, for the four index columns.
-        unsafe { *self.u.get_unchecked(c * self.cap + q) as usize }
+        self.group(q).u[c][q % 4] as usize
+    }
+    #[inline(always)]
+    fn over(&self, q: usize) -> bool {
+        self.group(q).over[q % 4] != 0
     }
     #[inline(always)]
     fn vec3(&self, c: usize, q: usize) -> DVec3 {
-        DVec3::new(self.get(c, q), self.get(c + 1, q), self.get(c + 2, q))
+        let x = &self.group(q).x;
+        let l = q % 4;
+        DVec3::new(x[c][l], x[c + 1][l], x[c + 2][l])
     }
     /// Append one contact. The caller reserved room with [`Stage::reset`].
     #[inline(always)]
@@ -166,38 +195,35 @@ impl Stage {
         ri: f64,
         rj: f64,
     ) {
-        let (q, cap) = (self.len, self.cap);
-        assert!(q + 4 <= cap);
-        // SAFETY: q < cap (asserted), so every column index is inside its column.
-        unsafe {
-            let u = self.u.as_mut_ptr();
-            *u.add(U_K * cap + q) = k as u32;
-            *u.add(U_I * cap + q) = i as u32;
-            *u.add(U_J * cap + q) = j as u32;
-            *u.add(U_LAW * cap + q) = law;
-            let x = self.x.as_mut_ptr();
-            *x.add(C_DX * cap + q) = d.x;
-            *x.add((C_DX + 1) * cap + q) = d.y;
-            *x.add((C_DX + 2) * cap + q) = d.z;
-            *x.add(C_D2 * cap + q) = d2;
-            *x.add(C_RI * cap + q) = ri;
-            *x.add(C_RJ * cap + q) = rj;
-        }
+        let q = self.len;
+        let l = q % 4;
+        let g = self.group_mut(q);
+        g.u[U_K][l] = k as u32;
+        g.u[U_I][l] = i as u32;
+        g.u[U_J][l] = j as u32;
+        g.u[U_LAW][l] = law;
+        g.x[C_DX][l] = d.x;
+        g.x[C_DX + 1][l] = d.y;
+        g.x[C_DX + 2][l] = d.z;
+        g.x[C_D2][l] = d2;
+        g.x[C_RI][l] = ri;
+        g.x[C_RJ][l] = rj;
         self.len += 1;
     }
     /// Pad the inputs to whole groups of four with copies of the last contact.
     fn finish(&mut self) {
         let n = self.len;
-        if n == 0 {
+        if n == 0 || n % 4 == 0 {
             return;
         }
-        let cap = self.cap;
-        for q in n..n.div_ceil(4) * 4 {
+        let g = self.group_mut(n - 1);
+        let last = (n - 1) % 4;
+        for l in last + 1..4 {
             for c in 0..4 {
-                self.u[c * cap + q] = self.u[c * cap + n - 1];
+                g.u[c][l] = g.u[c][last];
             }
             for c in 0..=C_RJ {
-                self.x[c * cap + q] = self.x[c * cap + n - 1];
+                g.x[c][l] = g.x[c][last];
             }
         }
     }
@@ -216,36 +242,6 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 let s = &mut *s.borrow_mut();
                 let base = blk * FORCE_BLOCK;
                 let end = ((blk + 1) * FORCE_BLOCK).min(nb);
-                s.reset((start[end] - start[base]) as usize);
-                // Phase 1: far pairs, and the touching ones staged.
-                for i in base..end {
-                    let (pi, ri) = xr[i];
-                    let mi = kin[i].material as usize * t.n;
-                    for k in start[i] as usize..start[i + 1] as usize {
-                        let j = cj[k] as usize;
-                        let (pj, rj) = xr[j];
-                        let d = pj - pi;
-                        let d2 = d.norm2();
-                        let rs = ri + rj;
-                        if d2 >= rs * rs {
-                            // SAFETY: pair k belongs to ball i's range only.
-                            forget_far(v, k, unsafe { v.state.get(k) });
-                            continue;
-                        }
-                        let law = if t.n == 1 {
-                            0
-                        } else {
-                            (mi + kin[j].material as usize) as u32
-                        };
-                        s.push(k, i, j, law, d, d2, ri, rj);
-                    }
-                }
-                s.finish();
-                // Phase 2: the law, four contacts at a time.
-                // SAFETY: `available()` was checked by the caller; the staged pair indices are
-                // this block's, so their histories are read by this task alone.
-                unsafe { kernel(s, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt) };
-                // Phase 3: sums in pair order.
                 // SAFETY: balls base..end belong to this task alone.
                 let (fb, mb, gb) = unsafe {
                     (
@@ -259,26 +255,62 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 if MAG {
                     gb.fill(0.0);
                 }
-                // Ball i's sum takes its pairs' shares in pair order after the shares from
-                // earlier balls' pairs, as in the scalar loop (which holds it in a register).
                 let mut watch = OverlapWatch::default();
-                for q in 0..s.len {
-                    let (i, j, k) = (s.idx(U_I, q), s.idx(U_J, q), s.idx(U_K, q));
-                    let f = s.vec3(C_F, q);
-                    let tj = s.vec3(C_TJ, q);
-                    fb[i - base] -= f;
-                    mb[i - base] += s.vec3(C_TI, q);
-                    let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
-                    if MAG {
-                        gb[i - base] += fnorm;
+                // The block's balls a few dozen at a time, each run through the three phases
+                // while its staged contacts are in cache. Pair order is kept: the runs follow
+                // each other, and so do the pairs within one.
+                for lo in (base..end).step_by(STAGE_BALLS) {
+                    let hi = (lo + STAGE_BALLS).min(end);
+                    s.reset((start[hi] - start[lo]) as usize);
+                    // Phase 1: far pairs, and the touching ones staged.
+                    for i in lo..hi {
+                        let (pi, ri) = xr[i];
+                        let mi = kin[i].material as usize * t.n;
+                        for k in start[i] as usize..start[i + 1] as usize {
+                            let j = cj[k] as usize;
+                            let (pj, rj) = xr[j];
+                            let d = pj - pi;
+                            let d2 = d.norm2();
+                            let rs = ri + rj;
+                            if d2 >= rs * rs {
+                                // SAFETY: pair k belongs to ball i's range only.
+                                forget_far(v, k, unsafe { v.state.get(k) });
+                                continue;
+                            }
+                            let law = if t.n == 1 {
+                                0
+                            } else {
+                                (mi + kin[j].material as usize) as u32
+                            };
+                            s.push(k, i, j, law, d, d2, ri, rj);
+                        }
                     }
-                    // The kernel wrote the pair's history, which is active, so not fresh.
-                    let sums = (&mut *fb, &mut *mb, &mut *gb);
-                    let share = PairForce { f, tj };
-                    share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
-                    if s.over[q] != 0 {
-                        let (gap, ri, rj) = (s.get(C_GAP, q), s.get(C_RI, q), s.get(C_RJ, q));
-                        watch_overlap(&mut watch, gap, (i, ri), (j, rj));
+                    s.finish();
+                    // Phase 2: the law, four contacts at a time.
+                    // SAFETY: `available()` was checked by the caller; the staged pair indices
+                    // are this block's, so their histories are read by this task alone.
+                    unsafe { kernel(s, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt) };
+                    // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
+                    // pair order after the shares from earlier balls' pairs, as in the scalar
+                    // loop (which holds it in a register).
+                    for q in 0..s.len {
+                        let (i, j, k) = (s.idx(U_I, q), s.idx(U_J, q), s.idx(U_K, q));
+                        let f = s.vec3(C_F, q);
+                        let tj = s.vec3(C_TJ, q);
+                        fb[i - base] -= f;
+                        mb[i - base] += s.vec3(C_TI, q);
+                        let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
+                        if MAG {
+                            gb[i - base] += fnorm;
+                        }
+                        // The kernel wrote the pair's history, which is active, so not fresh.
+                        let sums = (&mut *fb, &mut *mb, &mut *gb);
+                        let share = PairForce { f, tj };
+                        share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
+                        if s.over(q) {
+                            let (gap, ri, rj) = (s.get(C_GAP, q), s.get(C_RI, q), s.get(C_RJ, q));
+                            watch_overlap(&mut watch, gap, (i, ri), (j, rj));
+                        }
                     }
                 }
                 watch
@@ -293,15 +325,15 @@ type V = __m256d;
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn ld(s: &Stage, c: usize, q: usize) -> V {
-    debug_assert!(q + 4 <= s.cap);
-    _mm256_loadu_pd(s.x.as_ptr().add(c * s.cap + q))
+    debug_assert!(q % 4 == 0);
+    _mm256_load_pd(s.group(q).x[c].as_ptr())
 }
 
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn st(s: &mut Stage, c: usize, q: usize, x: V) {
-    debug_assert!(q + 4 <= s.cap);
-    _mm256_storeu_pd(s.x.as_mut_ptr().add(c * s.cap + q), x)
+    debug_assert!(q % 4 == 0);
+    _mm256_store_pd(s.group_mut(q).x[c].as_mut_ptr(), x)
 }
 
 #[inline]
@@ -524,17 +556,7 @@ unsafe fn group(
     overlap_limit: f64,
     dt: f64,
 ) {
-    let cap = s.cap;
-    let u = s.u.as_ptr();
-    let idx = |c: usize| {
-        let p = u.add(c * cap + q);
-        [
-            *p as usize,
-            *p.add(1) as usize,
-            *p.add(2) as usize,
-            *p.add(3) as usize,
-        ]
-    };
+    let idx = |c: usize| s.group(q).u[c].map(|x| x as usize);
     let (bi, bj, bk) = (idx(U_I), idx(U_J), idx(U_K));
     let zero = _mm256_setzero_pd();
     let one = splat(1.0);
@@ -706,7 +728,7 @@ unsafe fn group(
         let h = &mut *hist.add(bk[l]);
         h.fs = DVec3::new(hx[l], hy[l], hz[l]);
         h.flags = ACTIVE | sl | (old & BONDED);
-        *s.over.get_unchecked_mut(q + l) = ((over >> l) & 1) as u8;
+        s.group_mut(q).over[l] = ((over >> l) & 1) as u8;
     }
 }
 
@@ -821,7 +843,7 @@ mod tests {
                 let f = linear_force::<D3>(l, n, gap, ri, rj, vc, spin_n, mass, &mut h, 1e-5);
                 big_twist += ((spin_n * 1e-5).abs() >= 1e-3) as usize;
                 slid += (h.flags & SLIDING != 0) as usize;
-                watched += (s.over[q] != 0) as usize;
+                watched += (s.over(q)) as usize;
                 let ti = ai.cross(-f) - DVec3::ZERO;
                 let tj = aj.cross(f) + DVec3::ZERO;
                 let bits = |v: DVec3| v.to_array().map(f64::to_bits);
@@ -832,7 +854,7 @@ mod tests {
                 assert_eq!(hist[k].flags, h.flags, "flags, contact {k}");
                 let rr = ri.min(rj);
                 assert_eq!(
-                    s.over[q] != 0,
+                    s.over(q),
                     -gap > 0.01 * rr,
                     "overlap watch, contact {k}"
                 );
