@@ -176,6 +176,7 @@ pub(crate) fn pair_pass<D: Dim>(
     let v = Views {
         xr,
         kin,
+        ci: &c.i,
         cj: &c.j,
         start: &c.start,
         hist: SharedMut::new(c.hist.as_mut_slice()),
@@ -326,6 +327,7 @@ impl<D: Dim> PairLaw<D> for Composed<'_, D> {
 struct Views<'a, D: Dim> {
     xr: &'a [(D::Vector, f64)],
     kin: &'a [Kin<D>],
+    ci: &'a [u32],
     cj: &'a [u32],
     start: &'a [u32],
     hist: SharedMut<ContactHistory<D>>,

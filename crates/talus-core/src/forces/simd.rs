@@ -181,10 +181,11 @@ impl Stage {
         let l = q % 4;
         DVec3::new(x[c][l], x[c + 1][l], x[c + 2][l])
     }
-    /// Append one contact. The caller reserved room with [`Stage::reset`].
+    /// Write one contact just past the staged ones, without counting it (the caller counts
+    /// it by raising `len`, or overwrites it with the next). Room: see [`Stage::reset`].
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn push(
+    fn put(
         &mut self,
         k: usize,
         i: usize,
@@ -208,7 +209,6 @@ impl Stage {
         g.x[C_D2][l] = d2;
         g.x[C_RI][l] = ri;
         g.x[C_RJ][l] = rj;
-        self.len += 1;
     }
     /// Pad the inputs to whole groups of four with copies of the last contact.
     fn finish(&mut self) {
@@ -234,7 +234,7 @@ impl Stage {
 #[allow(clippy::needless_range_loop)] // pair index k addresses several arrays
 pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
     let nb = v.xr.len();
-    let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
+    let (xr, kin, ci, cj, start) = (v.xr, v.kin, v.ci, v.cj, v.start);
     (0..nb.div_ceil(FORCE_BLOCK))
         .into_par_iter()
         .map(|blk| {
@@ -262,27 +262,35 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 for lo in (base..end).step_by(STAGE_BALLS) {
                     let hi = (lo + STAGE_BALLS).min(end);
                     s.reset((start[hi] - start[lo]) as usize);
-                    // Phase 1: far pairs, and the touching ones staged.
-                    for i in lo..hi {
+                    // Phase 1: far pairs, and the touching ones staged. One loop over the
+                    // run's pairs (not one per ball), whose exit the processor predicts.
+                    for k in start[lo] as usize..start[hi] as usize {
+                        let (i, j) = (ci[k] as usize, cj[k] as usize);
                         let (pi, ri) = xr[i];
-                        let mi = kin[i].material as usize * t.n;
-                        for k in start[i] as usize..start[i + 1] as usize {
-                            let j = cj[k] as usize;
-                            let (pj, rj) = xr[j];
-                            let d = pj - pi;
-                            let d2 = d.norm2();
-                            let rs = ri + rj;
-                            if d2 >= rs * rs {
-                                // SAFETY: pair k belongs to ball i's range only.
-                                forget_far(v, k, unsafe { v.state.get(k) });
-                                continue;
-                            }
-                            let law = if t.n == 1 {
-                                0
-                            } else {
-                                (mi + kin[j].material as usize) as u32
-                            };
-                            s.push(k, i, j, law, d, d2, ri, rj);
+                        let (pj, rj) = xr[j];
+                        let d = pj - pi;
+                        let d2 = d.norm2();
+                        let rs = ri + rj;
+                        let law = if t.n == 1 {
+                            0
+                        } else {
+                            (kin[i].material as usize * t.n + kin[j].material as usize) as u32
+                        };
+                        // Written whether or not the pair touches, and kept only if it does:
+                        // no branch on the gap, whose outcome is unpredictable in a dense
+                        // packing, so the processor runs ahead to the next pairs' loads
+                        // instead of stalling on a mispredicted branch.
+                        s.put(k, i, j, law, d, d2, ri, rj);
+                        let touching = d2 < rs * rs;
+                        s.len += touching as usize;
+                        // SAFETY: pair k belongs to ball i's range only.
+                        let st = unsafe { v.state.get(k) };
+                        // One branch, rarely taken (a pair that has just opened). The test is
+                        // formed as a number and hidden from the optimiser, which otherwise
+                        // brings the branch on `touching` back.
+                        let opened = *st & ((!touching) as u8).wrapping_neg();
+                        if std::hint::black_box(opened) != 0 {
+                            forget_far(v, k, st);
                         }
                     }
                     s.finish();
@@ -819,7 +827,8 @@ mod tests {
                 };
                 hist.push(ContactHistory::<D3> { fs, flags });
                 let law = (kin[i].material as usize * 2 + kin[j].material as usize) as u32;
-                s.push(k, i, j, law, d, d.norm2(), ri, rj);
+                s.put(k, i, j, law, d, d.norm2(), ri, rj);
+                s.len += 1;
             }
             s.finish();
             let before = hist.clone();
