@@ -130,7 +130,11 @@ fn parse_generic<const SHORT: usize, const LONG: usize>(
         }
         let mut row = [0.0; LONG];
         for (k, t) in toks.iter().enumerate() {
-            row[k] = parse_f64(name, line, t, &format!("column {} ({})", k + 1, cols[k]))?;
+            // The column's description is formatted only for an error, not for every number.
+            row[k] = match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
+                _ => parse_f64(name, line, t, &format!("column {} ({})", k + 1, cols[k]))?,
+            };
         }
         let r = row[SHORT - 1];
         if r <= 0.0 {
