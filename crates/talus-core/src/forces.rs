@@ -749,11 +749,26 @@ fn wall_core<D: Dim>(
     (f_ball, m_ball)
 }
 
+/// The force pass's per-ball copies as the gather sees them, and what it does with them.
+pub(crate) struct Mirrors<'a, D: Dim> {
+    pub xr: &'a mut [(D::Vector, f64)],
+    pub kin: &'a mut [Kin<D>],
+    /// Some(Δt of that drift): the copies hold a drift that the ball arrays have not taken
+    /// (position, displacement, half-step velocities); the gather makes them take it.
+    pub commit: Option<f64>,
+    /// Some((Δt, reference positions)): after the second half kick, do the next cycle's
+    /// first half kick and drift into the copies (not the ball arrays), measuring the
+    /// largest squared displacement from the reference positions (when there is one per ball).
+    pub drift: Option<(f64, &'a [D::Vector])>,
+}
+
 /// Gather: per ball, in a fixed order, sum pair outputs and wall contacts, add body forces and
 /// apply local damping, giving the damped accelerations; then, with `p.kick` > 0, the second
-/// half kick v += a·kick (fused here to spare a pass over the balls). Returns the worst wall
-/// overlap and the first ball whose position or velocities are not finite, and (when
-/// tracking) fills per-ball energies.
+/// half kick v += a·kick (fused here to spare a pass over the balls), and, as `mirrors` ask,
+/// the take-over of a drift held in the copies and the next cycle's drift. Returns the worst
+/// wall overlap, the first ball whose position or velocities are not finite, and the largest
+/// squared displacement of that next drift (0 without one); (when tracking) fills per-ball
+/// energies.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gather<D: Dim>(
     balls: &mut Balls<D>,
@@ -762,8 +777,23 @@ pub(crate) fn gather<D: Dim>(
     walls: &[Wall<D>],
     p: &ForceParams<D>,
     ball_energy: &mut Vec<[f64; 5]>,
-) -> (OverlapWatch, Option<usize>) {
+    mirrors: Mirrors<'_, D>,
+) -> (OverlapWatch, Option<usize>, f64) {
     let n = balls.len();
+    let Mirrors {
+        xr,
+        kin,
+        commit,
+        drift,
+    } = mirrors;
+    let fused = commit.is_some() || drift.is_some();
+    assert!(!fused || (xr.len() == n && kin.len() == n));
+    let sxr = SharedMut::new(xr);
+    let skin = SharedMut::new(kin);
+    let mut pos = std::mem::take(&mut balls.pos);
+    let mut disp = std::mem::take(&mut balls.disp);
+    let spos = SharedMut::new(&mut pos);
+    let sdisp = SharedMut::new(&mut disp);
     if p.energy {
         ball_energy.resize(n, [0.0; 5]);
     }
@@ -792,8 +822,21 @@ pub(crate) fn gather<D: Dim>(
         .map(|blk| {
             let mut watch = OverlapWatch::default();
             let mut bad = None;
+            let mut max_d2 = 0.0f64;
             for b in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
-                let (v, w) = unsafe { (*sv.get(b), *sspin.get(b)) };
+                // SAFETY (all accesses through the views): index b belongs to this task.
+                // With `commit`, the mirrors hold this cycle's drift, which the ball arrays
+                // take now: the same values the drift pass would have written.
+                let (x, v, w) = match commit {
+                    Some(dt_drift) => unsafe {
+                        let (x, _) = *sxr.get(b);
+                        let k = &*skin.get(b);
+                        *spos.get(b) = x;
+                        *sdisp.get(b) += k.vel * dt_drift;
+                        (x, k.vel, k.spin)
+                    },
+                    None => unsafe { (*spos.get(b), *sv.get(b), *sspin.get(b)) },
+                };
                 // SAFETY (all accesses through the views): index b belongs to this task.
                 let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
                 // Shares from pairs whose first ball lies in an earlier block, in pair order.
@@ -811,7 +854,7 @@ pub(crate) fn gather<D: Dim>(
                         // SAFETY: ball b owns entries s..e.
                         let ents = unsafe { se.range(s, e) };
                         let ball = BallNow {
-                            x: bref.pos[b],
+                            x,
                             r: bref.radius[b],
                             m: bref.mass[b],
                             v,
@@ -884,11 +927,23 @@ pub(crate) fn gather<D: Dim>(
                     *sv.get(b) = vn;
                     *sspin.get(b) = wn;
                     if bad.is_none()
-                        && !(bref.pos[b].is_finite_vec()
-                            && vn.is_finite_vec()
-                            && wn.is_finite_vec())
+                        && !(x.is_finite_vec() && vn.is_finite_vec() && wn.is_finite_vec())
                     {
                         bad = Some(b);
+                    }
+                    if let Some((dt, refp)) = drift {
+                        // The next cycle's first half kick and drift, as the drift pass does
+                        // them, into the mirrors only: the ball arrays keep this cycle's end
+                        // state until the next gather (or a list rebuild) takes them over.
+                        let h = 0.5 * dt;
+                        let vh = vn + a * h;
+                        let wh = wn + aw * h;
+                        let xn = x + vh * dt;
+                        *sxr.get(b) = (xn, bref.radius[b]);
+                        *skin.get(b) = Kin::new(vh, wh, mb, bref.material[b]);
+                        if refp.len() == n {
+                            max_d2 = max_d2.max((xn - refp[b]).norm2());
+                        }
                     }
                     if p.energy && alpha > 0.0 {
                         // Work of the damping force F_d = −α|F_k| sign(v_k): it acts in this
@@ -913,12 +968,14 @@ pub(crate) fn gather<D: Dim>(
                     }
                 }
             }
-            (watch, bad)
+            (watch, bad, max_d2)
         })
         .reduce(
-            || (OverlapWatch::default(), None),
-            |(wa, ba), (wb, bb)| (worse(wa, wb), ba.or(bb)),
+            || (OverlapWatch::default(), None, 0.0),
+            |(wa, ba, da), (wb, bb, db)| (worse(wa, wb), ba.or(bb), da.max(db)),
         );
+    balls.pos = pos;
+    balls.disp = disp;
     balls.vel = vel;
     balls.spin = spin;
     balls.force = force;

@@ -15,7 +15,7 @@ use crate::balls::Balls;
 use crate::contact::law::tangent_stiffness;
 use crate::contact::{ContactTable, DashpotCoefficients};
 use crate::detect::{find_pairs, BallContacts, WallContacts};
-use crate::forces::{gather, pair_pass, ForceParams};
+use crate::forces::{gather, pair_pass, ForceParams, Mirrors};
 use crate::math::{det_sum, Dim, Vector};
 use crate::walls::Wall;
 use rayon::prelude::*;
@@ -170,6 +170,14 @@ pub struct World<D: Dim> {
     /// balls since (no rebuild, which may reorder them), so the force pass need not copy them.
     #[serde(skip)]
     mirrors_fresh: bool,
+    /// Inside [`World::cycle`]: Some(Δt) when the gather has already done the next cycle's
+    /// drift into `xr` and `kin` only (with that Δt), which the ball arrays take at the next
+    /// gather or before a list rebuild. Always `None` between calls.
+    #[serde(skip)]
+    pending: Option<f64>,
+    /// The largest squared displacement from the reference positions of that drift.
+    #[serde(skip)]
+    pending_d2: f64,
 }
 
 impl<D: Dim> World<D> {
@@ -203,6 +211,8 @@ impl<D: Dim> World<D> {
             xr: vec![],
             kin: vec![],
             mirrors_fresh: false,
+            pending: None,
+            pending_d2: 0.0,
         }
     }
 
@@ -286,7 +296,9 @@ impl<D: Dim> World<D> {
     /// Compute forces and damped accelerations at the current state.
     /// With `kick` > 0, the second half kick v += a·kick is applied too (fused into the
     /// gather) and non-finite states are reported.
-    fn compute_forces(&mut self, kick: f64) -> Result<(), StepError> {
+    /// With `fuse`, the gather also does the next cycle's first half kick and drift (into the
+    /// per-ball copies: see `pending`), sparing that cycle a pass over the balls.
+    fn compute_forces(&mut self, kick: f64, fuse: bool) -> Result<(), StepError> {
         let t0 = Instant::now();
         let params = ForceParams::<D> {
             models: &self.models,
@@ -312,14 +324,25 @@ impl<D: Dim> World<D> {
             self.bonds.record(&breaks, self.time);
         }
         let t1 = Instant::now();
-        let (w2, bad) = gather(
+        let mirrors = Mirrors {
+            xr: &mut self.xr,
+            kin: &mut self.kin,
+            commit: self.pending.take(),
+            drift: fuse.then_some((self.dt, self.ref_pos.as_slice())),
+        };
+        let (w2, bad, max_d2) = gather(
             &mut self.balls,
             &self.contacts,
             &mut self.wall_contacts,
             &self.walls,
             &params,
             &mut self.ball_energy,
+            mirrors,
         );
+        // The copies now hold the next drift (taken up only if this cycle ends without
+        // error), or this cycle's state, which a later rebuild or an outside change may
+        // make stale.
+        self.mirrors_fresh = false;
         self.timers.pair_forces += (t1 - t0).as_secs_f64();
         self.timers.gather += t1.elapsed().as_secs_f64();
         // Wall reactions, summed in a fixed order.
@@ -361,7 +384,34 @@ impl<D: Dim> World<D> {
         }
         match bad {
             Some(i) if kick != 0.0 => Err(self.not_finite(i)),
-            _ => Ok(()),
+            _ => {
+                if fuse {
+                    self.pending = Some(self.dt);
+                    self.pending_d2 = max_d2;
+                    self.mirrors_fresh = true;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Make the ball arrays take a drift that the gather did into the per-ball copies only.
+    fn commit_pending(&mut self) {
+        if let Some(dt) = self.pending.take() {
+            let b = &mut self.balls;
+            let (xr, kin) = (&self.xr, &self.kin);
+            b.pos
+                .par_iter_mut()
+                .zip(b.vel.par_iter_mut().zip(b.spin.par_iter_mut()))
+                .zip(b.disp.par_iter_mut())
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(k, ((x, (v, w)), d))| {
+                    *x = xr[k].0;
+                    *v = kin[k].vel;
+                    *w = kin[k].spin;
+                    *d += kin[k].vel * dt;
+                });
         }
     }
 
@@ -386,7 +436,7 @@ impl<D: Dim> World<D> {
             .map(|e| (e.hist, e.extra))
             .collect();
         self.dt = 0.0;
-        let r = self.compute_forces(0.0);
+        let r = self.compute_forces(0.0, false);
         self.dt = dt;
         self.track_energy = track;
         // Restore the histories: the priming evaluation must not count as a cycle.
@@ -444,15 +494,45 @@ impl<D: Dim> World<D> {
 
     /// Run one cycle.
     pub fn step(&mut self) -> Result<(), StepError> {
+        self.advance(false)
+    }
+
+    /// One cycle; with `fuse`, its gather does the next cycle's drift too (see `pending`).
+    fn advance(&mut self, fuse: bool) -> Result<(), StepError> {
         if !self.primed {
             self.prime()?;
         }
         let dt = self.dt;
         let t0 = Instant::now();
         let h = 0.5 * dt;
+        let have_ref = self.ref_pos.len() == self.balls.len();
+        let max_d2 = match self.pending {
+            // The last gather did this cycle's drift.
+            Some(_) => self.pending_d2,
+            None => self.drift(dt),
+        };
+        for w in &mut self.walls {
+            w.advance(self.time, dt);
+        }
+        self.time += dt;
+        self.steps += 1;
+        self.mirrors_fresh = true;
+        self.timers.integrate += t0.elapsed().as_secs_f64();
+        if !have_ref || self.displaced_beyond_skin(max_d2) {
+            self.commit_pending();
+            self.rebuild();
+            if let Timestep::Auto { safety } = self.timestep {
+                self.dt = safety * self.critical_timestep();
+            }
+        }
+        self.compute_forces(h, fuse)
+    }
+
+    /// First half kick and drift over Δt, writing the force pass's copies; returns the largest
+    /// squared displacement since the last rebuild (0 without reference positions).
+    fn drift(&mut self, dt: f64) -> f64 {
+        let h = 0.5 * dt;
         let b = &mut self.balls;
-        // First half kick and drift, measuring the largest displacement since the last
-        // rebuild on the way.
         let refp = &self.ref_pos;
         let have_ref = refp.len() == b.pos.len();
         // The force pass's per-ball copies (centre and radius; velocities, mass and material)
@@ -486,20 +566,7 @@ impl<D: Dim> World<D> {
                 }
             })
             .reduce(|| 0.0, f64::max);
-        for w in &mut self.walls {
-            w.advance(self.time, dt);
-        }
-        self.time += dt;
-        self.steps += 1;
-        self.mirrors_fresh = true;
-        self.timers.integrate += t0.elapsed().as_secs_f64();
-        if !have_ref || self.displaced_beyond_skin(max_d2) {
-            self.rebuild();
-            if let Timestep::Auto { safety } = self.timestep {
-                self.dt = safety * self.critical_timestep();
-            }
-        }
-        self.compute_forces(h)
+        max_d2
     }
 
     /// The error for ball i, whose position or velocities are not finite.
@@ -521,10 +588,16 @@ impl<D: Dim> World<D> {
     }
 
     /// Run n cycles.
+    ///
+    /// Each cycle's gather also does the next cycle's first half kick and drift (one pass over
+    /// the balls instead of two), with the same operations in the same order, so the results
+    /// are those of n calls of [`World::step`], bit for bit. The ball arrays hold each cycle's
+    /// end state when it is checked, so an error leaves them as `step` would.
     pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
-        for _ in 0..n {
-            self.step()?;
+        for s in 0..n {
+            self.advance(s + 1 < n)?;
         }
+        debug_assert!(self.pending.is_none());
         Ok(())
     }
 

@@ -189,3 +189,88 @@ fn specialised_linear_law_and_threads_are_bit_identical() {
     assert_eq!(a, c, "specialised and composed laws differ");
     assert_eq!(c, d, "composed law: 1 and 2 threads differ");
 }
+
+/// The bits of everything a cycle leaves in the ball arrays, the counters and the ledger.
+fn full_state(w: &World<D3>) -> Vec<u64> {
+    let b = &w.balls;
+    let mut v = vec![w.state_hash(), w.time.to_bits(), w.steps, w.rebuilds];
+    for i in 0..b.len() {
+        for x in [b.pos[i], b.vel[i], b.spin[i], b.disp[i]] {
+            v.extend(x.to_array().map(f64::to_bits));
+        }
+    }
+    let e = w.energy_report();
+    let l = e.ledger;
+    v.extend(
+        [e.kinetic_translational, e.kinetic_rotational, e.strain, l.slip, l.dashpot]
+            .map(f64::to_bits),
+    );
+    v.extend([l.local_damping, l.boundary].map(f64::to_bits));
+    for wall in &w.walls {
+        v.extend(wall.force.to_array().map(f64::to_bits));
+    }
+    v
+}
+
+/// `cycle(n)` fuses each cycle's drift into the previous cycle's gather; it must give the
+/// bits of n calls of `step`: moving and rotating walls, list rebuilds with reordering, an
+/// automatic timestep, local damping and energy tracking included, and with the composed law
+/// and the specialised one.
+#[test]
+fn cycle_gives_the_bits_of_repeated_steps() {
+    for (energy, composed) in [(true, true), (false, false)] {
+        let make = || {
+            let mut w = scene();
+            w.track_energy = energy;
+            w.composed_law_only = composed;
+            w.walls[0].set_motion(WallMotion {
+                velocity: Velocity::Constant(DVec3::new(0.05, 0.0, 0.0)),
+                spin: DVec3::new(0.0, 0.0, 0.3),
+                center: DVec3::new(-0.065, 0.0, 0.0),
+            });
+            w
+        };
+        let (mut a, mut b) = (make(), make());
+        // Uneven chunks: fused cycles meet unfused ends and starts.
+        for n in [1, 7, 300, 2, 690] {
+            a.cycle(n).unwrap();
+            for _ in 0..n {
+                b.step().unwrap();
+            }
+            assert_eq!(full_state(&a), full_state(&b), "after {} steps", a.steps);
+        }
+        assert!(a.rebuilds > 3, "the run must rebuild its lists: {}", a.rebuilds);
+    }
+}
+
+/// A run that blows up inside `cycle` stops at the same step, with the same ball arrays, as
+/// one that calls `step`.
+#[test]
+fn cycle_stops_on_a_blow_up_where_step_does() {
+    let make = || {
+        let mut w = World::<D3>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear(1.0e6, 1.0e6, 0.5),
+        ));
+        w.timestep = Timestep::Fixed(2.0e-4);
+        w.gravity = DVec3::new(0.0, 0.0, -9.81);
+        w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
+        for k in 0..40 {
+            let p = DVec3::new(0.0, 0.0, 0.0101 + 0.0201 * k as f64);
+            let i = w.balls.add(p, 0.01, 2500.0, 0) as usize;
+            w.balls.vel[i] = DVec3::new(0.0, 0.0, -2.0);
+        }
+        w
+    };
+    let mut a = make();
+    let ea = a.cycle(100_000).unwrap_err();
+    let mut b = make();
+    let eb = loop {
+        if let Err(e) = b.step() {
+            break e;
+        }
+    };
+    assert_eq!(ea.to_string(), eb.to_string());
+    assert!(a.steps > 2, "the blow-up should come after a few cycles: {}", a.steps);
+    assert_eq!(full_state(&a), full_state(&b));
+}
