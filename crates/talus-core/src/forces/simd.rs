@@ -181,12 +181,13 @@ impl Stage {
         let l = q % 4;
         DVec3::new(x[c][l], x[c + 1][l], x[c + 2][l])
     }
-    /// Write one contact just past the staged ones, without counting it (the caller counts
-    /// it by raising `len`, or overwrites it with the next). Room: see [`Stage::reset`].
+    /// Write contact q (the caller counts it by raising `len` past it, or overwrites it with
+    /// the next). Room: see [`Stage::reset`].
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn put(
         &mut self,
+        q: usize,
         k: usize,
         i: usize,
         j: usize,
@@ -196,7 +197,6 @@ impl Stage {
         ri: f64,
         rj: f64,
     ) {
-        let q = self.len;
         let l = q % 4;
         let g = self.group_mut(q);
         g.u[U_K][l] = k as u32;
@@ -264,6 +264,9 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                     s.reset((start[hi] - start[lo]) as usize);
                     // Phase 1: far pairs, and the touching ones staged. One loop over the
                     // run's pairs (not one per ball), whose exit the processor predicts.
+                    // The count is a local (in a register), not the stage's field: stores
+                    // into the stage would otherwise chain each pair to the last through it.
+                    let mut staged = 0;
                     for k in start[lo] as usize..start[hi] as usize {
                         let (i, j) = (ci[k] as usize, cj[k] as usize);
                         let (pi, ri) = xr[i];
@@ -280,9 +283,9 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                         // no branch on the gap, whose outcome is unpredictable in a dense
                         // packing, so the processor runs ahead to the next pairs' loads
                         // instead of stalling on a mispredicted branch.
-                        s.put(k, i, j, law, d, d2, ri, rj);
+                        s.put(staged, k, i, j, law, d, d2, ri, rj);
                         let touching = d2 < rs * rs;
-                        s.len += touching as usize;
+                        staged += touching as usize;
                         // SAFETY: pair k belongs to ball i's range only.
                         let st = unsafe { v.state.get(k) };
                         // One branch, rarely taken (a pair that has just opened). The test is
@@ -293,6 +296,7 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                             forget_far(v, k, st);
                         }
                     }
+                    s.len = staged;
                     s.finish();
                     // Phase 2: the law, four contacts at a time.
                     // SAFETY: `available()` was checked by the caller; the staged pair indices
@@ -827,7 +831,7 @@ mod tests {
                 };
                 hist.push(ContactHistory::<D3> { fs, flags });
                 let law = (kin[i].material as usize * 2 + kin[j].material as usize) as u32;
-                s.put(k, i, j, law, d, d.norm2(), ri, rj);
+                s.put(s.len, k, i, j, law, d, d.norm2(), ri, rj);
                 s.len += 1;
             }
             s.finish();
