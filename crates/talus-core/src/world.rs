@@ -12,7 +12,7 @@
 //! reported between cycles are full-step values, as in LAMMPS.
 
 use crate::balls::Balls;
-use crate::contact::law::tangent_stiffness;
+use crate::contact::law::{tangent_stiffness, ContactHistory};
 use crate::contact::{ContactTable, DashpotCoefficients};
 use crate::detect::{find_pairs, BallContacts, WallContacts};
 use crate::forces::{gather, pair_pass, ForceParams, Mirrors};
@@ -427,7 +427,16 @@ impl<D: Dim> World<D> {
         let dt = self.dt;
         let track = self.track_energy;
         self.track_energy = false;
-        let saved_hist = self.contacts.hist.clone();
+        // Only the histories that differ from the default are kept aside (bit for bit): at a
+        // first priming almost none do, and a full copy was the largest allocation of a
+        // 100k-ball set-up.
+        let untouched = |h: &ContactHistory<D>| {
+            h.flags == 0 && (0..D::N).all(|k| h.fs.comp(k).to_bits() == 0)
+        };
+        let saved_hist: Vec<(usize, ContactHistory<D>)> = (self.contacts.hist.iter().enumerate())
+            .filter(|(_, h)| !untouched(h))
+            .map(|(k, h)| (k, *h))
+            .collect();
         let saved_extra = self.contacts.extra.clone();
         let saved_wall: Vec<_> = self
             .wall_contacts
@@ -440,7 +449,10 @@ impl<D: Dim> World<D> {
         self.dt = dt;
         self.track_energy = track;
         // Restore the histories: the priming evaluation must not count as a cycle.
-        self.contacts.hist = saved_hist;
+        self.contacts.hist.fill(ContactHistory::default());
+        for (k, h) in saved_hist {
+            self.contacts.hist[k] = h;
+        }
         self.contacts.extra = saved_extra;
         for (e, (h, x)) in self.wall_contacts.entries.iter_mut().zip(saved_wall) {
             e.hist = h;
