@@ -7,7 +7,7 @@ use crate::contact::bond::Bond;
 use crate::contact::law::{evaluate, ContactExtra, ContactHistory, PairState, BONDED};
 use crate::contact::ContactTable;
 use crate::detect::{
-    BallContacts, PairForce, WallContact, WallContacts, FORCE_BLOCK, STATE_HIST, STATE_OUT,
+    BallContacts, PairForce, WallContact, WallContacts, force_block, STATE_HIST, STATE_OUT,
 };
 use crate::math::{Dim, Feature, Vector};
 use crate::shared::SharedMut;
@@ -115,7 +115,7 @@ impl<D: Dim> Default for Kin<D> {
     }
 }
 
-/// Ball–ball pass, in parallel over fixed blocks of [`FORCE_BLOCK`] balls (pairs are sorted by
+/// Ball–ball pass, in parallel over fixed blocks of [`force_block`] balls (pairs are sorted by
 /// their first ball i, and i < j). A block's task owns the force, moment and Σ|F| of its
 /// balls: it adds both shares of a pair whose balls are both in the block, in pair order,
 /// and writes ball j's share to `out` when j lies in a later block, for the gather. The
@@ -355,11 +355,12 @@ where
     let nb = v.xr.len();
     let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
     let energy = GENERAL && v.energy;
-    (0..nb.div_ceil(FORCE_BLOCK))
+    let block = force_block(nb);
+    (0..nb.div_ceil(block))
         .into_par_iter()
         .map(|blk| {
-            let base = blk * FORCE_BLOCK;
-            let end = ((blk + 1) * FORCE_BLOCK).min(nb);
+            let base = blk * block;
+            let end = ((blk + 1) * block).min(nb);
             // SAFETY: balls base..end belong to this task alone.
             let (fb, mb, gb) = unsafe {
                 (

@@ -44,7 +44,7 @@ pub struct BallContacts<D: Dim> {
     /// Per ball b: pairs `start[b]..start[b+1]` have i = b (the list is sorted by i).
     pub(crate) start: Vec<u32>,
     /// Per ball b: slots `xstart[b]..xstart[b+1]` of `out` are the pairs with j = b whose
-    /// first ball lies in an earlier force block (see [`FORCE_BLOCK`]).
+    /// first ball lies in an earlier force block (see [`force_block`]).
     pub(crate) xstart: Vec<u32>,
 }
 
@@ -78,10 +78,19 @@ pub struct WallContacts<D: Dim> {
     pub entries: Vec<WallContact<D>>,
 }
 
-/// Balls per task of the force pass. A block's task adds both shares of the pairs inside it;
-/// pairs reaching into a later block leave ball j's share for the gather. Fixed, so that
-/// sums do not depend on the thread count.
-pub const FORCE_BLOCK: usize = 1024;
+/// Balls per task of the force pass, for n balls. A block's task adds both shares of the
+/// pairs inside it; pairs reaching into a later block leave ball j's share for the gather
+/// (a slot written and read back). It depends on n only, never on the thread count, so that
+/// sums do not either. Larger blocks leave fewer pairs to the gather (in a grid-ordered
+/// packing a pair crosses a block boundary when it joins two layers of cells, which lie a
+/// layer's balls apart: in a 100k column, 45 % of the pairs with 1024-ball blocks); at least
+/// `FORCE_TASKS` blocks keep the threads busy.
+pub fn force_block(n: usize) -> usize {
+    (n / FORCE_TASKS).clamp(1024, 8192)
+}
+
+/// The fewest force blocks that [`force_block`] aims at for large assemblies.
+pub const FORCE_TASKS: usize = 16;
 
 /// The pair's `out` slot holds this cycle's force.
 pub const STATE_OUT: u8 = 1;
@@ -260,7 +269,8 @@ impl<D: Dim> BallContacts<D> {
     fn build_csr(&mut self, nballs: usize) {
         let mut istart = vec![0u32; nballs + 1];
         let mut xstart = vec![0u32; nballs + 1];
-        let cross = |i: u32, j: u32| i as usize / FORCE_BLOCK != j as usize / FORCE_BLOCK;
+        let fb = force_block(nballs);
+        let cross = |i: u32, j: u32| i as usize / fb != j as usize / fb;
         for (&i, &j) in self.i.iter().zip(&self.j) {
             istart[i as usize + 1] += 1;
             if cross(i, j) {

@@ -15,7 +15,8 @@
 //! against the composed law). A twist larger than the small-angle series' range takes the
 //! scalar sine and cosine for its lane.
 
-use super::{forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views, FORCE_BLOCK};
+use super::{forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views};
+use crate::detect::force_block;
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::{PairForce, STATE_HIST};
@@ -235,13 +236,14 @@ impl Stage {
 pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
     let nb = v.xr.len();
     let (xr, kin, ci, cj, start) = (v.xr, v.kin, v.ci, v.cj, v.start);
-    (0..nb.div_ceil(FORCE_BLOCK))
+    let block = force_block(nb);
+    (0..nb.div_ceil(block))
         .into_par_iter()
         .map(|blk| {
             STAGE.with(|s| {
                 let s = &mut *s.borrow_mut();
-                let base = blk * FORCE_BLOCK;
-                let end = ((blk + 1) * FORCE_BLOCK).min(nb);
+                let base = blk * block;
+                let end = ((blk + 1) * block).min(nb);
                 // SAFETY: balls base..end belong to this task alone.
                 let (fb, mb, gb) = unsafe {
                     (

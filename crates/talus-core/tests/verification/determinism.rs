@@ -129,6 +129,11 @@ fn checkpoint_resume_is_bit_identical() {
 /// on a floor with linear springs, Coulomb friction and dashpots: the case the specialised
 /// linear law serves.
 fn linear_column() -> World<D3> {
+    column_of(2600)
+}
+
+/// n spheres in a 10 × 10-wide column (see [`linear_column`]).
+fn column_of(n: usize) -> World<D3> {
     let model = ContactModel::linear(2.0e5, 1.0e5, 0.5).with_dashpot(Dashpot::pfc(0.3, 0.1, 0));
     let mut w = World::<D3>::new(ContactTable::uniform(1, model));
     w.timestep = Timestep::Auto { safety: 0.5 };
@@ -136,7 +141,7 @@ fn linear_column() -> World<D3> {
     w.skin = 0.002;
     w.reorder_interval = 2;
     let mut s = 7u64;
-    for k in 0..2600 {
+    for k in 0..n {
         let (ix, iy, iz) = (k % 10, (k / 10) % 10, k / 100);
         let p = DVec3::new(0.01 * ix as f64, 0.01 * iy as f64, 0.005 + 0.01 * iz as f64);
         // Nearly touching neighbours with small random velocities: the column settles
@@ -273,4 +278,29 @@ fn cycle_stops_on_a_blow_up_where_step_does() {
     assert_eq!(ea.to_string(), eb.to_string());
     assert!(a.steps > 2, "the blow-up should come after a few cycles: {}", a.steps);
     assert_eq!(full_state(&a), full_state(&b));
+}
+
+/// Above 16 × 1024 balls the force blocks grow with the assembly (`detect::force_block`): a
+/// 20 000-ball column (blocks of 1250) gives the same bits with 1 and 2 threads, and with the
+/// specialised and the composed law.
+#[test]
+fn large_force_blocks_are_bit_identical() {
+    let run = |threads: usize, composed: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = column_of(20_000);
+            w.composed_law_only = composed;
+            w.cycle(200).unwrap();
+            assert!(w.ball_contacts().cross_block_pairs() > 1000);
+            let touching = w.ball_contacts().hist.iter().filter(|h| h.is_active()).count();
+            assert!(touching > 1000, "the column must be in contact: {touching}");
+            w.state_hash()
+        })
+    };
+    let a = run(1, false);
+    assert_eq!(a, run(2, false), "1 and 2 threads differ");
+    assert_eq!(a, run(1, true), "specialised and composed laws differ");
 }
