@@ -142,6 +142,11 @@ impl<D: Dim> BallContacts<D> {
     /// Replace the pair list by `pairs` (sorted), carrying history from the old list; old
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
+        // The slots, their index and the pair states are rebuilt from scratch below: freed
+        // now, they are not held through the merge, where the memory peak of a rebuild is.
+        self.out = Vec::new();
+        self.xslot = Vec::new();
+        self.state = Vec::new();
         // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls;
         // the concatenation in range order is the serial merge's result.
         const RANGE: usize = 4096;
