@@ -430,11 +430,8 @@ impl<D: Dim> World<D> {
         // Only the histories that differ from the default are kept aside (bit for bit): at a
         // first priming almost none do, and a full copy was the largest allocation of a
         // 100k-ball set-up.
-        let untouched = |h: &ContactHistory<D>| {
-            h.flags == 0 && (0..D::N).all(|k| h.fs.comp(k).to_bits() == 0)
-        };
         let saved_hist: Vec<(usize, ContactHistory<D>)> = (self.contacts.hist.iter().enumerate())
-            .filter(|(_, h)| !untouched(h))
+            .filter(|(_, h)| !h.is_untouched())
             .map(|(k, h)| (k, *h))
             .collect();
         let saved_extra = self.contacts.extra.clone();

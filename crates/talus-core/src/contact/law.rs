@@ -63,6 +63,10 @@ impl<D: Dim> ContactHistory<D> {
     pub fn is_fresh(&self) -> bool {
         self.flags == 0
     }
+    /// Whether this is the default history bit for bit (no flag, shear force +0).
+    pub fn is_untouched(&self) -> bool {
+        self.flags == 0 && (0..D::N).all(|k| self.fs.comp(k).to_bits() == 0)
+    }
 }
 
 /// What a contact remembers, cold part: only touched by the models and options that need it

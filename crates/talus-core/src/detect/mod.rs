@@ -147,6 +147,7 @@ impl<D: Dim> BallContacts<D> {
         self.out = Vec::new();
         self.xslot = Vec::new();
         self.state = Vec::new();
+        self.keep_only_history();
         // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls;
         // the concatenation in range order is the serial merge's result.
         const RANGE: usize = 4096;
@@ -201,6 +202,31 @@ impl<D: Dim> BallContacts<D> {
             .map(|h| if h.is_fresh() { 0 } else { STATE_HIST })
             .collect();
         self.build_csr(nballs);
+    }
+
+    /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
+    /// sliding or bonded ones), when no pair stores a cold record: the merge gives every
+    /// other new pair the default anyway, and the full old list need not be held beside the
+    /// new one (the memory peak of a rebuild). Order is kept.
+    fn keep_only_history(&mut self) {
+        if !self.extra.is_empty() {
+            return;
+        }
+        let mut w = 0;
+        for k in 0..self.i.len() {
+            if !self.hist[k].is_untouched() {
+                self.i[w] = self.i[k];
+                self.j[w] = self.j[k];
+                self.hist[w] = self.hist[k];
+                w += 1;
+            }
+        }
+        for v in [&mut self.i, &mut self.j] {
+            v.truncate(w);
+            v.shrink_to_fit();
+        }
+        self.hist.truncate(w);
+        self.hist.shrink_to_fit();
     }
 
     /// Merge new candidate pairs with the old pairs `old` (both sorted, covering the same
