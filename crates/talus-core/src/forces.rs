@@ -7,7 +7,7 @@ use crate::contact::bond::Bond;
 use crate::contact::law::{evaluate, ContactExtra, ContactHistory, PairState, BONDED};
 use crate::contact::ContactTable;
 use crate::detect::{
-    BallContacts, PairForce, WallContact, WallContacts, force_block, STATE_HIST, STATE_OUT,
+    force_block, BallContacts, PairForce, WallContact, WallContacts, STATE_HIST, STATE_OUT,
 };
 use crate::math::{Dim, Feature, Vector};
 use crate::shared::SharedMut;
@@ -362,18 +362,7 @@ where
             let base = blk * block;
             let end = ((blk + 1) * block).min(nb);
             // SAFETY: balls base..end belong to this task alone.
-            let (fb, mb, gb) = unsafe {
-                (
-                    v.force.range(base, end),
-                    v.moment.range(base, end),
-                    v.mag.range(base, end),
-                )
-            };
-            fb.fill(D::Vector::ZERO);
-            mb.fill(D::Ang::ZERO);
-            if MAG {
-                gb.fill(0.0);
-            }
+            let (fb, mb, gb) = unsafe { block_sums::<D, MAG>(v, base, end) };
             let mut watch = OverlapWatch::default();
             let mut breaks = Vec::new();
             for i in base..end {
@@ -471,6 +460,29 @@ where
                 (worse(wa, wb), ea)
             },
         )
+}
+
+/// The force, moment and Σ|F| sums of balls base..end, zeroed (Σ|F| only with `MAG`).
+///
+/// # Safety
+/// Balls base..end must belong to the calling task alone.
+#[inline(always)]
+unsafe fn block_sums<'a, D: Dim, const MAG: bool>(
+    v: &'a Views<D>,
+    base: usize,
+    end: usize,
+) -> (&'a mut [D::Vector], &'a mut [D::Ang], &'a mut [f64]) {
+    let (fb, mb, gb) = (
+        v.force.range(base, end),
+        v.moment.range(base, end),
+        v.mag.range(base, end),
+    );
+    fb.fill(D::Vector::ZERO);
+    mb.fill(D::Ang::ZERO);
+    if MAG {
+        gb.fill(0.0);
+    }
+    (fb, mb, gb)
 }
 
 /// A pair that does not touch: its slot zeroed and its shear history forgotten (the bond

@@ -15,10 +15,10 @@
 //! against the composed law). A twist larger than the small-angle series' range takes the
 //! scalar sine and cosine for its lane.
 
-use super::{forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views};
-use crate::detect::force_block;
+use super::{block_sums, forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views};
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
+use crate::detect::force_block;
 use crate::detect::{PairForce, STATE_HIST};
 use crate::math::{Vector, D3};
 use glam::DVec3;
@@ -245,18 +245,7 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 let base = blk * block;
                 let end = ((blk + 1) * block).min(nb);
                 // SAFETY: balls base..end belong to this task alone.
-                let (fb, mb, gb) = unsafe {
-                    (
-                        v.force.range(base, end),
-                        v.moment.range(base, end),
-                        v.mag.range(base, end),
-                    )
-                };
-                fb.fill(DVec3::ZERO);
-                mb.fill(DVec3::ZERO);
-                if MAG {
-                    gb.fill(0.0);
-                }
+                let (fb, mb, gb) = unsafe { block_sums::<D3, MAG>(v, base, end) };
                 let mut watch = OverlapWatch::default();
                 // The block's balls a few dozen at a time, each run through the three phases
                 // while its staged contacts are in cache. Pair order is kept: the runs follow
@@ -868,11 +857,7 @@ mod tests {
                 assert_eq!(bits(hist[k].fs), bits(h.fs), "shear force, contact {k}");
                 assert_eq!(hist[k].flags, h.flags, "flags, contact {k}");
                 let rr = ri.min(rj);
-                assert_eq!(
-                    s.over(q),
-                    -gap > 0.01 * rr,
-                    "overlap watch, contact {k}"
-                );
+                assert_eq!(s.over(q), -gap > 0.01 * rr, "overlap watch, contact {k}");
                 assert_eq!(s.get(C_FNORM, q).to_bits(), f.length().to_bits());
                 assert_eq!(s.get(C_GAP, q).to_bits(), gap.to_bits());
             }

@@ -125,14 +125,9 @@ fn checkpoint_resume_is_bit_identical() {
     assert!(World::<D3>::from_checkpoint(b"garbage").is_err());
 }
 
-/// A column of 2600 spheres (three force blocks, so pairs cross block boundaries) collapsing
-/// on a floor with linear springs, Coulomb friction and dashpots: the case the specialised
-/// linear law serves.
-fn linear_column() -> World<D3> {
-    column_of(2600)
-}
-
-/// n spheres in a 10 × 10-wide column (see [`linear_column`]).
+/// A column of n spheres, 10 × 10 wide (2600: three force blocks, so pairs cross block
+/// boundaries), collapsing on a floor with linear springs, Coulomb friction and dashpots: the
+/// case the specialised linear law serves.
 fn column_of(n: usize) -> World<D3> {
     let model = ContactModel::linear(2.0e5, 1.0e5, 0.5).with_dashpot(Dashpot::pfc(0.3, 0.1, 0));
     let mut w = World::<D3>::new(ContactTable::uniform(1, model));
@@ -154,14 +149,19 @@ fn column_of(n: usize) -> World<D3> {
 }
 
 fn run_linear(threads: usize, composed: bool) -> (u64, usize) {
+    run_column(2600, 1500, threads, composed)
+}
+
+/// State hash and touching pairs of an n-ball column after `steps` cycles.
+fn run_column(n: usize, steps: u64, threads: usize, composed: bool) -> (u64, usize) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let mut w = linear_column();
+        let mut w = column_of(n);
         w.composed_law_only = composed;
-        w.cycle(1500).unwrap();
+        w.cycle(steps).unwrap();
         assert!(
             w.ball_contacts().cross_block_pairs() > 100,
             "pairs must cross force blocks to test the gather: {} of {}",
@@ -207,8 +207,14 @@ fn full_state(w: &World<D3>) -> Vec<u64> {
     let e = w.energy_report();
     let l = e.ledger;
     v.extend(
-        [e.kinetic_translational, e.kinetic_rotational, e.strain, l.slip, l.dashpot]
-            .map(f64::to_bits),
+        [
+            e.kinetic_translational,
+            e.kinetic_rotational,
+            e.strain,
+            l.slip,
+            l.dashpot,
+        ]
+        .map(f64::to_bits),
     );
     v.extend([l.local_damping, l.boundary].map(f64::to_bits));
     for wall in &w.walls {
@@ -244,7 +250,11 @@ fn cycle_gives_the_bits_of_repeated_steps() {
             }
             assert_eq!(full_state(&a), full_state(&b), "after {} steps", a.steps);
         }
-        assert!(a.rebuilds > 3, "the run must rebuild its lists: {}", a.rebuilds);
+        assert!(
+            a.rebuilds > 3,
+            "the run must rebuild its lists: {}",
+            a.rebuilds
+        );
     }
 }
 
@@ -276,7 +286,11 @@ fn cycle_stops_on_a_blow_up_where_step_does() {
         }
     };
     assert_eq!(ea.to_string(), eb.to_string());
-    assert!(a.steps > 2, "the blow-up should come after a few cycles: {}", a.steps);
+    assert!(
+        a.steps > 2,
+        "the blow-up should come after a few cycles: {}",
+        a.steps
+    );
     assert_eq!(full_state(&a), full_state(&b));
 }
 
@@ -285,22 +299,16 @@ fn cycle_stops_on_a_blow_up_where_step_does() {
 /// specialised and the composed law.
 #[test]
 fn large_force_blocks_are_bit_identical() {
-    let run = |threads: usize, composed: bool| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut w = column_of(20_000);
-            w.composed_law_only = composed;
-            w.cycle(200).unwrap();
-            assert!(w.ball_contacts().cross_block_pairs() > 1000);
-            let touching = w.ball_contacts().hist.iter().filter(|h| h.is_active()).count();
-            assert!(touching > 1000, "the column must be in contact: {touching}");
-            w.state_hash()
-        })
-    };
-    let a = run(1, false);
-    assert_eq!(a, run(2, false), "1 and 2 threads differ");
-    assert_eq!(a, run(1, true), "specialised and composed laws differ");
+    let (a, touching) = run_column(20_000, 200, 1, false);
+    assert!(touching > 1000, "the column must be in contact: {touching}");
+    assert_eq!(
+        a,
+        run_column(20_000, 200, 2, false).0,
+        "1 and 2 threads differ"
+    );
+    assert_eq!(
+        a,
+        run_column(20_000, 200, 1, true).0,
+        "specialised and composed laws differ"
+    );
 }
