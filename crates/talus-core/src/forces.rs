@@ -19,7 +19,7 @@ mod linear;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 #[cfg(test)]
-mod testkit;
+pub(crate) mod testkit;
 
 /// Energies of one cycle (only filled when energy tracking is on) [J].
 #[derive(Clone, Copy, Debug, Default)]

@@ -204,13 +204,8 @@ mod tests {
     /// in the same order, for every ball (3D and 2D), and a sparse box falls back to keys.
     #[test]
     fn dense_and_keyed_grids_agree() {
-        let mut s = 12345u64;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut g = crate::forces::testkit::Rng(12345);
+        let mut r = || g.next();
         for dim in [3, 2] {
             let pos: Vec<[f64; 3]> = (0..3000)
                 .map(|_| {

@@ -462,13 +462,8 @@ mod tests {
 
     #[test]
     fn pairs_match_brute_force() {
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut g = crate::forces::testkit::Rng(12345);
+        let mut rnd = || g.next();
         let n = 600;
         let pos: Vec<DVec3> = (0..n)
             .map(|_| DVec3::new(rnd(), rnd(), rnd() * 0.5))

@@ -1,4 +1,4 @@
-//! What the force-pass unit tests share.
+//! What the engine's unit tests share (force pass, contact detection).
 
 use crate::contact::model::{Dashpot, DashpotCoefficients, Stiffness};
 use glam::DVec3;
