@@ -775,6 +775,261 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     pub drift: Option<(f64, &'a [D::Vector])>,
 }
 
+/// What [`gather_block`] reads and writes: the ball arrays (taken out of `Balls` for the
+/// pass), the force pass's copies, and the switches.
+struct GatherViews<'a, D: Dim> {
+    xr: SharedMut<(D::Vector, f64)>,
+    kin: SharedMut<Kin<D>>,
+    pos: SharedMut<D::Vector>,
+    disp: SharedMut<D::Vector>,
+    vel: SharedMut<D::Vector>,
+    spin: SharedMut<D::Ang>,
+    force: SharedMut<D::Vector>,
+    moment: SharedMut<D::Ang>,
+    acc: SharedMut<D::Vector>,
+    ang_acc: SharedMut<D::Ang>,
+    mag: SharedMut<f64>,
+    walls_of: SharedMut<WallContact<D>>,
+    energy: SharedMut<[f64; 5]>,
+    /// The number of balls (the taken arrays are missing from `balls`).
+    n: usize,
+    /// The constant per-ball numbers (radius, mass, inertia, material, damping, fixity,
+    /// applied force).
+    balls: &'a Balls<D>,
+    contacts: &'a BallContacts<D>,
+    wstart: &'a [u32],
+    walls: &'a [Wall<D>],
+    p: &'a ForceParams<'a, D>,
+    /// Δt of the drift the copies hold (with `COMMIT`).
+    commit: f64,
+    /// Δt of the next drift and the reference positions (with `DRIFT`).
+    drift: (f64, &'a [D::Vector]),
+}
+
+/// Cundall's local damping of a force component f acting with velocity component v:
+/// f (1 − α sign(f v)), the sign 0 where f v = 0. (Formed without a branch: the sign of f v
+/// is unpredictable from one ball to the next.)
+#[inline(always)]
+fn damped(f: f64, v: f64, alpha: f64) -> f64 {
+    let fv = f * v;
+    let sign = (fv > 0.0) as i32 - (fv < 0.0) as i32;
+    f * (1.0 - alpha * sign as f64)
+}
+
+/// A gather loop over a range of balls.
+type GatherLoop<D> =
+    fn(&GatherViews<'_, D>, std::ops::Range<usize>) -> (OverlapWatch, Option<usize>, f64);
+
+/// [`gather_block`] for the mirrors' switches.
+fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
+    commit: bool,
+    drift: bool,
+) -> GatherLoop<D> {
+    match (commit, drift) {
+        (false, false) => gather_block::<D, ENERGY, MAG, false, false>,
+        (false, true) => gather_block::<D, ENERGY, MAG, false, true>,
+        (true, false) => gather_block::<D, ENERGY, MAG, true, false>,
+        (true, true) => gather_block::<D, ENERGY, MAG, true, true>,
+    }
+}
+
+/// The gather of balls `range` (see [`gather`]); `ENERGY`, `MAG`: as the force parameters'
+/// `energy` and `magnitudes`; `COMMIT`, `DRIFT`: as the mirrors' `commit` and `drift`.
+#[inline(never)]
+fn gather_block<
+    D: Dim,
+    const ENERGY: bool,
+    const MAG: bool,
+    const COMMIT: bool,
+    const DRIFT: bool,
+>(
+    g: &GatherViews<'_, D>,
+    range: std::ops::Range<usize>,
+) -> (OverlapWatch, Option<usize>, f64) {
+    let (p, bref, c, n) = (g.p, g.balls, g.contacts, g.n);
+    let have_walls = g.wstart.len() == n + 1;
+    let have_ref = g.drift.1.len() == n;
+    let mut watch = OverlapWatch::default();
+    let mut bad = None;
+    let mut max_d2 = 0.0f64;
+    // The constant arrays cut to the range, so that their bound checks fold into the loop's.
+    let (lo, len) = (range.start, range.len());
+    let radius = &bref.radius[range.clone()];
+    let mass = &bref.mass[range.clone()];
+    let inertia = &bref.inertia[range.clone()];
+    let material = &bref.material[range.clone()];
+    let applied = &bref.applied_force[range.clone()];
+    let damp = &bref.damp[range.clone()];
+    let fixity = &bref.fixity[range.clone()];
+    let xstart = &c.xstart[lo..range.end + 1];
+    let wstart = if have_walls {
+        &g.wstart[lo..range.end + 1]
+    } else {
+        &[]
+    };
+    let refp = if DRIFT && have_ref {
+        &g.drift.1[range.clone()]
+    } else {
+        &[]
+    };
+    for o in 0..len {
+        let b = lo + o;
+        // SAFETY (all accesses through the views): index b belongs to this task.
+        // With `COMMIT`, the mirrors hold this cycle's drift, which the ball arrays take now:
+        // the same values the drift pass would have written.
+        let (x, v, w) = if COMMIT {
+            unsafe {
+                let (x, _) = *g.xr.get(b);
+                let k = &*g.kin.get(b);
+                *g.pos.get(b) = x;
+                *g.disp.get(b) += k.vel * g.commit;
+                (x, k.vel, k.spin)
+            }
+        } else {
+            unsafe { (*g.pos.get(b), *g.vel.get(b), *g.spin.get(b)) }
+        };
+        // SAFETY: as above.
+        let (mut f, mut m) = unsafe { (*g.force.get(b), *g.moment.get(b)) };
+        let mut mag = if MAG { unsafe { *g.mag.get(b) } } else { 0.0 };
+        // Shares from pairs whose first ball lies in an earlier block, in pair order.
+        for s in &c.out[xstart[o] as usize..xstart[o + 1] as usize] {
+            f += s.f;
+            m += s.tj;
+            if MAG {
+                mag += s.f.norm();
+            }
+        }
+        let mut en = [0.0f64; 4];
+        if have_walls {
+            let (s, e) = (wstart[o] as usize, wstart[o + 1] as usize);
+            if e > s {
+                // SAFETY: ball b owns entries s..e.
+                let ents = unsafe { g.walls_of.range(s, e) };
+                let ball = BallNow {
+                    x,
+                    r: radius[o],
+                    m: mass[o],
+                    v,
+                    w,
+                    mat: material[o],
+                };
+                let (fw, mw) = ball_wall_contacts(b, &ball, g.walls, ents, p, &mut watch, &mut en);
+                f += fw;
+                m += mw;
+                if MAG {
+                    for q in ents.iter() {
+                        mag += q.force.norm();
+                    }
+                }
+            }
+        }
+        let mb = mass[o];
+        let fg = p.gravity * mb + applied[o];
+        f += fg;
+        if MAG {
+            mag += fg.norm();
+        }
+        // SAFETY: index b is written only by this task.
+        unsafe {
+            *g.force.get(b) = f;
+            *g.moment.get(b) = m;
+            if MAG {
+                *g.mag.get(b) = mag;
+            }
+        }
+        // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
+        let alpha = damp[o];
+        let fix = fixity[o];
+        let mut fd = f;
+        let mut md = m;
+        if alpha > 0.0 {
+            for k in 0..D::N {
+                fd.set_comp(k, damped(f.comp(k), v.comp(k), alpha));
+            }
+            for k in 0..<D::Ang as Vector>::DOF {
+                md.set_comp(k, damped(m.comp(k), w.comp(k), alpha));
+            }
+        }
+        let mut a = fd / mb;
+        let mut aw = md / inertia[o];
+        if fix != 0 {
+            for k in 0..D::N {
+                if fix & (1 << k) != 0 {
+                    a.set_comp(k, 0.0);
+                }
+            }
+            for k in 0..<D::Ang as Vector>::DOF {
+                if fix & (1 << (D::N + k)) != 0 {
+                    aw.set_comp(k, 0.0);
+                }
+            }
+        }
+        let (vn, wn) = if p.kick != 0.0 {
+            (v + a * p.kick, w + aw * p.kick)
+        } else {
+            (v, w)
+        };
+        // SAFETY: index b is written only by this task.
+        unsafe {
+            *g.acc.get(b) = a;
+            *g.ang_acc.get(b) = aw;
+            *g.vel.get(b) = vn;
+            *g.spin.get(b) = wn;
+        }
+        // A sum of all the numbers is finite when they all are (but for an overflow of the
+        // sum itself, which the exact test then clears).
+        let all = x.sum_all() + vn.sum_all() + wn.sum_all();
+        if bad.is_none()
+            && !(all - all == 0.0)
+            && !(x.is_finite_vec() && vn.is_finite_vec() && wn.is_finite_vec())
+        {
+            bad = Some(b);
+        }
+        if DRIFT {
+            // The next cycle's first half kick and drift, as the drift pass does them, into
+            // the mirrors only: the ball arrays keep this cycle's end state until the next
+            // gather (or a list rebuild) takes them over.
+            let dt = g.drift.0;
+            let h = 0.5 * dt;
+            let vh = vn + a * h;
+            let wh = wn + aw * h;
+            let xn = x + vh * dt;
+            // SAFETY: index b is written only by this task.
+            unsafe {
+                *g.xr.get(b) = (xn, radius[o]);
+                *g.kin.get(b) = Kin::new(vh, wh, mb, material[o]);
+            }
+            if have_ref {
+                max_d2 = max_d2.max((xn - refp[o]).norm2());
+            }
+        }
+        if ENERGY {
+            let mut e_loc = 0.0;
+            if alpha > 0.0 {
+                // Work of the damping force F_d = −α|F_k| sign(v_k): it acts in this cycle's
+                // second half kick and the next cycle's first, so its work is exactly
+                // F_d·v(t)Δt with the full-step velocity v(t) = v(t−½Δt) + ½Δt a(t) (the
+                // sign is taken with the half-step velocity, as in PFC). Booking it with the
+                // half-step velocity is wrong by O(Δt) per oscillation.
+                for k in 0..D::N {
+                    let (fk, vk) = (f.comp(k), v.comp(k));
+                    let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
+                    e_loc += alpha * s * fk * (vk + 0.5 * p.dt * a.comp(k));
+                }
+                for k in 0..<D::Ang as Vector>::DOF {
+                    let (mk, wk) = (m.comp(k), w.comp(k));
+                    let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
+                    e_loc += alpha * s * mk * (wk + 0.5 * p.dt * aw.comp(k));
+                }
+            }
+            // Local damping dissipates α|F_k v_k| per unit time in each degree of freedom.
+            // SAFETY: index b is written only by this task.
+            unsafe { *g.energy.get(b) = [en[0], en[1], en[2], en[3], e_loc * p.dt] };
+        }
+    }
+    (watch, bad, max_d2)
+}
+
 /// Gather: per ball, in a fixed order, sum pair outputs and wall contacts, add body forces and
 /// apply local damping, giving the damped accelerations; then, with `p.kick` > 0, the second
 /// half kick v += a·kick (fused here to spare a pass over the balls), and, as `mirrors` ask,
@@ -801,12 +1056,8 @@ pub(crate) fn gather<D: Dim>(
     } = mirrors;
     let fused = commit.is_some() || drift.is_some();
     assert!(!fused || (xr.len() == n && kin.len() == n));
-    let sxr = SharedMut::new(xr);
-    let skin = SharedMut::new(kin);
     let mut pos = std::mem::take(&mut balls.pos);
     let mut disp = std::mem::take(&mut balls.disp);
-    let spos = SharedMut::new(&mut pos);
-    let sdisp = SharedMut::new(&mut disp);
     if p.energy {
         ball_energy.resize(n, [0.0; 5]);
     }
@@ -817,172 +1068,41 @@ pub(crate) fn gather<D: Dim>(
     let mut fmag = std::mem::take(&mut balls.force_mag);
     let mut vel = std::mem::take(&mut balls.vel);
     let mut spin = std::mem::take(&mut balls.spin);
-    let sv = SharedMut::new(&mut vel);
-    let sspin = SharedMut::new(&mut spin);
-    let sf = SharedMut::new(&mut force);
-    let sm = SharedMut::new(&mut moment);
-    let sa = SharedMut::new(&mut acc);
-    let sw = SharedMut::new(&mut ang_acc);
-    let smag = SharedMut::new(&mut fmag);
-    let se = SharedMut::new(&mut wc.entries);
-    let sen = SharedMut::new(ball_energy.as_mut_slice());
-    let bref = &*balls;
-    let wstart = &wc.start;
-    let have_walls = wstart.len() == n + 1;
+    let g = GatherViews {
+        xr: SharedMut::new(xr),
+        kin: SharedMut::new(kin),
+        pos: SharedMut::new(&mut pos),
+        disp: SharedMut::new(&mut disp),
+        vel: SharedMut::new(&mut vel),
+        spin: SharedMut::new(&mut spin),
+        force: SharedMut::new(&mut force),
+        moment: SharedMut::new(&mut moment),
+        acc: SharedMut::new(&mut acc),
+        ang_acc: SharedMut::new(&mut ang_acc),
+        mag: SharedMut::new(&mut fmag),
+        walls_of: SharedMut::new(&mut wc.entries),
+        energy: SharedMut::new(ball_energy.as_mut_slice()),
+        n,
+        balls: &*balls,
+        contacts: c,
+        wstart: &wc.start,
+        walls,
+        p,
+        commit: commit.unwrap_or(0.0),
+        drift: drift.unwrap_or((0.0, &[])),
+    };
+    // Each combination of switches gets its own loop, without per-ball tests of them.
+    let (c, d) = (commit.is_some(), drift.is_some());
+    let run = match (p.energy, p.magnitudes) {
+        (false, false) => gather_loop::<D, false, false>(c, d),
+        (false, true) => gather_loop::<D, false, true>(c, d),
+        (true, false) => gather_loop::<D, true, false>(c, d),
+        (true, true) => gather_loop::<D, true, true>(c, d),
+    };
     const BLOCK: usize = 512;
     let watch = (0..n.div_ceil(BLOCK))
         .into_par_iter()
-        .map(|blk| {
-            let mut watch = OverlapWatch::default();
-            let mut bad = None;
-            let mut max_d2 = 0.0f64;
-            for b in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
-                // SAFETY (all accesses through the views): index b belongs to this task.
-                // With `commit`, the mirrors hold this cycle's drift, which the ball arrays
-                // take now: the same values the drift pass would have written.
-                let (x, v, w) = match commit {
-                    Some(dt_drift) => unsafe {
-                        let (x, _) = *sxr.get(b);
-                        let k = &*skin.get(b);
-                        *spos.get(b) = x;
-                        *sdisp.get(b) += k.vel * dt_drift;
-                        (x, k.vel, k.spin)
-                    },
-                    None => unsafe { (*spos.get(b), *sv.get(b), *sspin.get(b)) },
-                };
-                // SAFETY (all accesses through the views): index b belongs to this task.
-                let (mut f, mut m, mut mag) = unsafe { (*sf.get(b), *sm.get(b), *smag.get(b)) };
-                // Shares from pairs whose first ball lies in an earlier block, in pair order.
-                for o in &c.out[c.xstart[b] as usize..c.xstart[b + 1] as usize] {
-                    f += o.f;
-                    m += o.tj;
-                    if p.magnitudes {
-                        mag += o.f.norm();
-                    }
-                }
-                let mut en = [0.0f64; 4];
-                if have_walls {
-                    let (s, e) = (wstart[b] as usize, wstart[b + 1] as usize);
-                    if e > s {
-                        // SAFETY: ball b owns entries s..e.
-                        let ents = unsafe { se.range(s, e) };
-                        let ball = BallNow {
-                            x,
-                            r: bref.radius[b],
-                            m: bref.mass[b],
-                            v,
-                            w,
-                            mat: bref.material[b],
-                        };
-                        let (fw, mw) =
-                            ball_wall_contacts(b, &ball, walls, ents, p, &mut watch, &mut en);
-                        f += fw;
-                        m += mw;
-                        if p.magnitudes {
-                            for q in ents.iter() {
-                                mag += q.force.norm();
-                            }
-                        }
-                    }
-                }
-                let mb = bref.mass[b];
-                let fg = p.gravity * mb + bref.applied_force[b];
-                f += fg;
-                if p.magnitudes {
-                    mag += fg.norm();
-                }
-                // SAFETY: index b is written only by this task.
-                unsafe {
-                    *sf.get(b) = f;
-                    *sm.get(b) = m;
-                    *smag.get(b) = mag;
-                    // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-                    let alpha = bref.damp[b];
-                    let fix = bref.fixity[b];
-                    let mut fd = f;
-                    let mut md = m;
-                    let mut e_loc = 0.0;
-                    if alpha > 0.0 {
-                        for k in 0..D::N {
-                            let fk = f.comp(k);
-                            let vk = v.comp(k);
-                            let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
-                            fd.set_comp(k, fk * (1.0 - alpha * s));
-                        }
-                        for k in 0..<D::Ang as Vector>::DOF {
-                            let mk = m.comp(k);
-                            let wk = w.comp(k);
-                            let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
-                            md.set_comp(k, mk * (1.0 - alpha * s));
-                        }
-                    }
-                    let mut a = fd / mb;
-                    let mut aw = md / bref.inertia[b];
-                    if fix != 0 {
-                        for k in 0..D::N {
-                            if fix & (1 << k) != 0 {
-                                a.set_comp(k, 0.0);
-                            }
-                        }
-                        for k in 0..<D::Ang as Vector>::DOF {
-                            if fix & (1 << (D::N + k)) != 0 {
-                                aw.set_comp(k, 0.0);
-                            }
-                        }
-                    }
-                    *sa.get(b) = a;
-                    *sw.get(b) = aw;
-                    let (vn, wn) = if p.kick != 0.0 {
-                        (v + a * p.kick, w + aw * p.kick)
-                    } else {
-                        (v, w)
-                    };
-                    *sv.get(b) = vn;
-                    *sspin.get(b) = wn;
-                    if bad.is_none()
-                        && !(x.is_finite_vec() && vn.is_finite_vec() && wn.is_finite_vec())
-                    {
-                        bad = Some(b);
-                    }
-                    if let Some((dt, refp)) = drift {
-                        // The next cycle's first half kick and drift, as the drift pass does
-                        // them, into the mirrors only: the ball arrays keep this cycle's end
-                        // state until the next gather (or a list rebuild) takes them over.
-                        let h = 0.5 * dt;
-                        let vh = vn + a * h;
-                        let wh = wn + aw * h;
-                        let xn = x + vh * dt;
-                        *sxr.get(b) = (xn, bref.radius[b]);
-                        *skin.get(b) = Kin::new(vh, wh, mb, bref.material[b]);
-                        if refp.len() == n {
-                            max_d2 = max_d2.max((xn - refp[b]).norm2());
-                        }
-                    }
-                    if p.energy && alpha > 0.0 {
-                        // Work of the damping force F_d = −α|F_k| sign(v_k): it acts in this
-                        // cycle's second half kick and the next cycle's first, so its work is
-                        // exactly F_d·v(t)Δt with the full-step velocity v(t) = v(t−½Δt) + ½Δt a(t)
-                        // (the sign is taken with the half-step velocity, as in PFC). Booking it
-                        // with the half-step velocity is wrong by O(Δt) per oscillation.
-                        for k in 0..D::N {
-                            let (fk, vk) = (f.comp(k), v.comp(k));
-                            let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
-                            e_loc += alpha * s * fk * (vk + 0.5 * p.dt * a.comp(k));
-                        }
-                        for k in 0..<D::Ang as Vector>::DOF {
-                            let (mk, wk) = (m.comp(k), w.comp(k));
-                            let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
-                            e_loc += alpha * s * mk * (wk + 0.5 * p.dt * aw.comp(k));
-                        }
-                    }
-                    if p.energy {
-                        // Local damping dissipates α|F_k v_k| per unit time in each degree of freedom.
-                        *sen.get(b) = [en[0], en[1], en[2], en[3], e_loc * p.dt];
-                    }
-                }
-            }
-            (watch, bad, max_d2)
-        })
+        .map(|blk| run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)))
         .reduce(
             || (OverlapWatch::default(), None, 0.0),
             |(wa, ba, da), (wb, bb, db)| (worse(wa, wb), ba.or(bb), da.max(db)),

@@ -51,6 +51,11 @@ pub trait Vector:
     fn is_finite_vec(self) -> bool {
         (0..Self::DOF).all(|i| self.comp(i).is_finite())
     }
+    /// The sum of the components, in order.
+    #[inline]
+    fn sum_all(self) -> f64 {
+        (1..Self::DOF).fold(self.comp(0), |s, i| s + self.comp(i))
+    }
 }
 
 impl Vector for f64 {

@@ -92,85 +92,119 @@ impl SimdTable {
     }
 }
 
-/// Touching contacts staged for the kernel, in groups of four (one lane each): a group holds
-/// each quantity's four lanes side by side, so that the three phases stream through one
-/// small, contiguous buffer. (One long column per quantity put every column at the same
-/// power-of-two stride: a dozen streams fell into the same cache sets and evicted each
-/// other, about four level-1 misses per pair.) One buffer per thread, which only grows.
+/// Touching contacts staged for the kernel. Their pair and ball indices are three flat lists
+/// in pair order (phase 1 appends four lanes at a time, of which it keeps the touching
+/// ones); the kernel's outputs are groups of four, each quantity's four lanes side by side,
+/// so that phases 2 and 3 stream through one small, contiguous buffer. (One long column per
+/// quantity put every column at the same power-of-two stride: a dozen streams fell into the
+/// same cache sets and evicted each other.) One stage per thread, which only grows.
 #[derive(Default)]
 pub(crate) struct Stage {
     len: usize,
+    k: Vec<u32>,
+    i: Vec<u32>,
+    j: Vec<u32>,
     g: Vec<Group>,
 }
 
-/// Four contacts: f64 quantities (see the `C_*` indices), indices (`U_*`), and the
-/// overlap-watch flags, lane by lane.
+/// The kernel's outputs for four contacts (see the `C_*` indices), lane by lane.
 #[derive(Clone, Copy)]
 #[repr(C, align(32))]
 struct Group {
     x: [[f64; 4]; NCOL],
-    u: [[u32; 4]; 4],
     /// 1 where the overlap exceeds the watch's limit.
     over: [u8; 4],
 }
 
 const EMPTY: Group = Group {
     x: [[0.0; 4]; NCOL],
-    u: [[0; 4]; 4],
     over: [0; 4],
 };
 
-const C_DX: usize = 0;
-const C_D2: usize = 3;
-const C_RI: usize = 4;
-const C_RJ: usize = 5;
-const C_F: usize = 6;
-const C_TI: usize = 9;
-const C_TJ: usize = 12;
-const C_FNORM: usize = 15;
-const C_GAP: usize = 16;
-const NCOL: usize = 17;
-const U_K: usize = 0;
-const U_I: usize = 1;
-const U_J: usize = 2;
-const U_LAW: usize = 3;
+const C_F: usize = 0;
+const C_TI: usize = 3;
+const C_TJ: usize = 6;
+const C_FNORM: usize = 9;
+const C_GAP: usize = 10;
+const NCOL: usize = 11;
 
 /// Balls whose pairs are staged at once: their groups (about 70 for 64 balls of a dense
-/// packing, 45 KB) stay in the level-1 and level-2 caches between the three phases.
+/// packing, 25 KB) stay in the level-1 and level-2 caches between the three phases.
 const STAGE_BALLS: usize = 64;
+
+// The kernel loads a ball's centre and radius as one row of four numbers.
+const _: () = assert!(
+    std::mem::size_of::<(DVec3, f64)>() == 32 && std::mem::offset_of!((DVec3, f64), 1) == 24
+);
 
 thread_local! {
     static STAGE: std::cell::RefCell<Stage> = std::cell::RefCell::new(Stage::default());
 }
 
+/// For each 4-bit mask of kept lanes, the lanes to move to the front, in order (the rest
+/// are don't-cares).
+const SQUEEZE: [[u32; 4]; 16] = {
+    let mut t = [[0u32; 4]; 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut out = 0;
+        let mut l = 0;
+        while l < 4 {
+            if m & (1 << l) != 0 {
+                t[m][out] = l as u32;
+                out += 1;
+            }
+            l += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
 impl Stage {
-    /// Empty, with room for `n` contacts and the padding.
+    /// Empty, with room for `n` contacts, the padding and phase 1's four-lane stores.
     fn reset(&mut self, n: usize) {
         let want = n.div_ceil(4) + 1;
         if want > self.g.len() {
-            self.g.resize(want.next_power_of_two(), EMPTY);
+            let groups = want.next_power_of_two();
+            self.g.resize(groups, EMPTY);
+            for v in [&mut self.k, &mut self.i, &mut self.j] {
+                v.resize(4 * groups, 0);
+            }
         }
         self.len = 0;
     }
+    /// Contact q's group. Every q below the padded length is in bounds: [`Stage::reset`]
+    /// made room, and the staging (`put`, phase 1's stores, `finish`) checks that it stays
+    /// within it, so that the readers need not check each access.
     #[inline(always)]
     fn group(&self, q: usize) -> &Group {
-        assert!(q / 4 < self.g.len());
-        // SAFETY: in bounds (asserted).
+        debug_assert!(q / 4 < self.g.len() && q < self.len.next_multiple_of(4));
+        // SAFETY: in bounds (see above).
         unsafe { self.g.get_unchecked(q / 4) }
     }
     #[inline(always)]
     fn group_mut(&mut self, q: usize) -> &mut Group {
-        assert!(q / 4 < self.g.len());
-        // SAFETY: in bounds (asserted).
+        debug_assert!(q / 4 < self.g.len() && q < self.len.next_multiple_of(4));
+        // SAFETY: in bounds (see `group`).
         unsafe { self.g.get_unchecked_mut(q / 4) }
+    }
+    /// Pair, first ball and second ball of contact q (below the padded length).
+    #[inline(always)]
+    fn kij(&self, q: usize) -> (usize, usize, usize) {
+        debug_assert!(q < self.len.next_multiple_of(4));
+        // SAFETY: in bounds (see `group`; the three lists are as long as 4 × the groups).
+        unsafe {
+            (
+                *self.k.get_unchecked(q) as usize,
+                *self.i.get_unchecked(q) as usize,
+                *self.j.get_unchecked(q) as usize,
+            )
+        }
     }
     #[inline(always)]
     fn get(&self, c: usize, q: usize) -> f64 {
         self.group(q).x[c][q % 4]
-    }
-    #[inline(always)]
-    fn idx(&self, c: usize, q: usize) -> usize {
-        self.group(q).u[c][q % 4] as usize
     }
     #[inline(always)]
     fn over(&self, q: usize) -> bool {
@@ -182,49 +216,29 @@ impl Stage {
         let l = q % 4;
         DVec3::new(x[c][l], x[c + 1][l], x[c + 2][l])
     }
-    /// Write contact q (the caller counts it by raising `len` past it, or overwrites it with
-    /// the next). Room: see [`Stage::reset`].
+    /// Write contact q (the caller counts it by raising its count past it, or overwrites it
+    /// with the next). Room: see [`Stage::reset`].
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn put(
-        &mut self,
-        q: usize,
-        k: usize,
-        i: usize,
-        j: usize,
-        law: u32,
-        d: DVec3,
-        d2: f64,
-        ri: f64,
-        rj: f64,
-    ) {
-        let l = q % 4;
-        let g = self.group_mut(q);
-        g.u[U_K][l] = k as u32;
-        g.u[U_I][l] = i as u32;
-        g.u[U_J][l] = j as u32;
-        g.u[U_LAW][l] = law;
-        g.x[C_DX][l] = d.x;
-        g.x[C_DX + 1][l] = d.y;
-        g.x[C_DX + 2][l] = d.z;
-        g.x[C_D2][l] = d2;
-        g.x[C_RI][l] = ri;
-        g.x[C_RJ][l] = rj;
+    fn put(&mut self, q: usize, k: usize, i: usize, j: usize) {
+        assert!(q < self.k.len());
+        // SAFETY: in bounds (asserted; the three lists have one length).
+        unsafe {
+            *self.k.get_unchecked_mut(q) = k as u32;
+            *self.i.get_unchecked_mut(q) = i as u32;
+            *self.j.get_unchecked_mut(q) = j as u32;
+        }
     }
-    /// Pad the inputs to whole groups of four with copies of the last contact.
+    /// Pad the contacts to whole groups of four with copies of the last one.
     fn finish(&mut self) {
         let n = self.len;
-        if n == 0 || n % 4 == 0 {
+        // What the readers rely on (see `group`).
+        assert!(n.div_ceil(4) <= self.g.len() && n.next_multiple_of(4) <= self.k.len());
+        if n == 0 {
             return;
         }
-        let g = self.group_mut(n - 1);
-        let last = (n - 1) % 4;
-        for l in last + 1..4 {
-            for c in 0..4 {
-                g.u[c][l] = g.u[c][last];
-            }
-            for c in 0..=C_RJ {
-                g.x[c][l] = g.x[c][last];
+        for q in n..n.next_multiple_of(4) {
+            for v in [&mut self.k, &mut self.i, &mut self.j] {
+                v[q] = v[n - 1];
             }
         }
     }
@@ -235,7 +249,7 @@ impl Stage {
 #[allow(clippy::needless_range_loop)] // pair index k addresses several arrays
 pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
     let nb = v.xr.len();
-    let (xr, kin, ci, cj, start) = (v.xr, v.kin, v.ci, v.cj, v.start);
+    let (xr, kin, start) = (v.xr, v.kin, v.start);
     let block = force_block(nb);
     (0..nb.div_ceil(block))
         .into_par_iter()
@@ -253,51 +267,22 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 for lo in (base..end).step_by(STAGE_BALLS) {
                     let hi = (lo + STAGE_BALLS).min(end);
                     s.reset((start[hi] - start[lo]) as usize);
-                    // Phase 1: far pairs, and the touching ones staged. One loop over the
-                    // run's pairs (not one per ball), whose exit the processor predicts.
-                    // The count is a local (in a register), not the stage's field: stores
-                    // into the stage would otherwise chain each pair to the last through it.
-                    let mut staged = 0;
-                    for k in start[lo] as usize..start[hi] as usize {
-                        let (i, j) = (ci[k] as usize, cj[k] as usize);
-                        let (pi, ri) = xr[i];
-                        let (pj, rj) = xr[j];
-                        let d = pj - pi;
-                        let d2 = d.norm2();
-                        let rs = ri + rj;
-                        let law = if t.n == 1 {
-                            0
-                        } else {
-                            (kin[i].material as usize * t.n + kin[j].material as usize) as u32
-                        };
-                        // Written whether or not the pair touches, and kept only if it does:
-                        // no branch on the gap, whose outcome is unpredictable in a dense
-                        // packing, so the processor runs ahead to the next pairs' loads
-                        // instead of stalling on a mispredicted branch.
-                        s.put(staged, k, i, j, law, d, d2, ri, rj);
-                        let touching = d2 < rs * rs;
-                        staged += touching as usize;
-                        // SAFETY: pair k belongs to ball i's range only.
-                        let st = unsafe { v.state.get(k) };
-                        // One branch, rarely taken (a pair that has just opened). The test is
-                        // formed as a number and hidden from the optimiser, which otherwise
-                        // brings the branch on `touching` back.
-                        let opened = *st & ((!touching) as u8).wrapping_neg();
-                        if std::hint::black_box(opened) != 0 {
-                            forget_far(v, k, st);
-                        }
-                    }
+                    // Phase 1: far pairs, and the touching ones staged.
+                    // SAFETY: `available()` was checked by the caller; the run's pairs (their
+                    // state bytes, slots and histories) belong to this task.
+                    let staged =
+                        unsafe { stage_pairs(s, v, start[lo] as usize, start[hi] as usize) };
                     s.len = staged;
                     s.finish();
                     // Phase 2: the law, four contacts at a time.
                     // SAFETY: `available()` was checked by the caller; the staged pair indices
                     // are this block's, so their histories are read by this task alone.
-                    unsafe { kernel(s, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt) };
+                    unsafe { kernel(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt) };
                     // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
                     // pair order after the shares from earlier balls' pairs, as in the scalar
                     // loop (which holds it in a register).
                     for q in 0..s.len {
-                        let (i, j, k) = (s.idx(U_I, q), s.idx(U_J, q), s.idx(U_K, q));
+                        let (k, i, j) = s.kij(q);
                         let f = s.vec3(C_F, q);
                         let tj = s.vec3(C_TJ, q);
                         fb[i - base] -= f;
@@ -311,8 +296,8 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                         let share = PairForce { f, tj };
                         share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
                         if s.over(q) {
-                            let (gap, ri, rj) = (s.get(C_GAP, q), s.get(C_RI, q), s.get(C_RJ, q));
-                            watch_overlap(&mut watch, gap, (i, ri), (j, rj));
+                            let gap = s.get(C_GAP, q);
+                            watch_overlap(&mut watch, gap, (i, xr[i].1), (j, xr[j].1));
                         }
                     }
                 }
@@ -322,15 +307,105 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
         .reduce(OverlapWatch::default, worse)
 }
 
-type V = __m256d;
+/// Phase 1 over pairs k0..k1: the touching pairs appended to the stage in pair order, and
+/// the history of each pair that has just opened forgotten; returns the number staged.
+/// Four pairs at a time: their centre distances, the touching lanes moved to the front of
+/// each index vector and stored whole (the next store overwrites the rest), so that no
+/// branch depends on the gap, whose outcome is unpredictable in a dense packing. The test
+/// is the scalar loop's, `d·d < (ri + rj)²`, with its operations in its order.
+///
+/// # Safety
+/// AVX2 must be present; the state bytes, slots and histories of pairs k0..k1 must belong
+/// to the calling task.
+#[target_feature(enable = "avx2")]
+unsafe fn stage_pairs(s: &mut Stage, v: &Views<D3>, k0: usize, k1: usize) -> usize {
+    let (ci, cj) = (v.ci, v.cj);
+    assert!(k0 <= k1 && k1 <= ci.len() && k1 <= cj.len());
+    assert!(s.k.len() >= k1 - k0 + 4);
+    let state = v.state.as_mut_ptr();
+    let lane = _mm_setr_epi32(0, 1, 2, 3);
+    let mut staged = 0;
+    let mut k = k0;
+    while k + 4 <= k1 {
+        let iv = _mm_loadu_si128(ci.as_ptr().add(k) as *const __m128i);
+        let jv = _mm_loadu_si128(cj.as_ptr().add(k) as *const __m128i);
+        // One bound check for the eight indices: the largest of them.
+        let top = _mm_max_epu32(iv, jv);
+        let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0x4E>(top));
+        let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xB1>(top));
+        assert!((_mm_cvtsi128_si32(top) as u32 as usize) < v.xr.len());
+        let lane_of = |x: &[u32], l: usize| *x.get_unchecked(k + l);
+        let [xi, yi, zi, ri] = centres_unchecked(v.xr, std::array::from_fn(|l| lane_of(ci, l)));
+        let [xj, yj, zj, rj] = centres_unchecked(v.xr, std::array::from_fn(|l| lane_of(cj, l)));
+        let d = V3 {
+            x: sub(xj, xi),
+            y: sub(yj, yi),
+            z: sub(zj, zi),
+        };
+        let rs = add(ri, rj);
+        let touch = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d.dot(d), mul(rs, rs)));
+        let keep = _mm_loadu_si128(SQUEEZE[touch as usize].as_ptr() as *const __m128i);
+        let squeeze = |x: __m128i| _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(x), keep));
+        let kv = _mm_add_epi32(_mm_set1_epi32(k as i32), lane);
+        _mm_storeu_si128(s.k.as_mut_ptr().add(staged) as *mut __m128i, squeeze(kv));
+        _mm_storeu_si128(s.i.as_mut_ptr().add(staged) as *mut __m128i, squeeze(iv));
+        _mm_storeu_si128(s.j.as_mut_ptr().add(staged) as *mut __m128i, squeeze(jv));
+        staged += touch.count_ones() as usize;
+        // Lanes whose state byte is set (a history or a slot to clear) but that do not touch.
+        let st4 = (state.add(k) as *const u32).read_unaligned();
+        let zero_bytes = _mm_movemask_epi8(_mm_cmpeq_epi8(
+            _mm_cvtsi32_si128(st4 as i32),
+            _mm_setzero_si128(),
+        ));
+        let opened = !zero_bytes & !touch & 0xF;
+        if opened != 0 {
+            for l in 0..4 {
+                if opened & (1 << l) != 0 {
+                    forget_far(v, k + l, &mut *state.add(k + l));
+                }
+            }
+        }
+        k += 4;
+    }
+    // The last few pairs one at a time, without a branch on the gap either.
+    for k in k..k1 {
+        let (i, j) = (ci[k] as usize, cj[k] as usize);
+        let (pi, ri) = v.xr[i];
+        let (pj, rj) = v.xr[j];
+        let d = pj - pi;
+        let rs = ri + rj;
+        s.put(staged, k, i, j);
+        let touching = d.norm2() < rs * rs;
+        staged += touching as usize;
+        let st = &mut *state.add(k);
+        let opened = *st & ((!touching) as u8).wrapping_neg();
+        if std::hint::black_box(opened) != 0 {
+            forget_far(v, k, st);
+        }
+    }
+    staged
+}
 
-/// Column c, lanes q..q+4.
+/// Centre coordinates and radii of four balls: their rows (x, y, z, r) turned into columns.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn ld(s: &Stage, c: usize, q: usize) -> V {
-    debug_assert!(q % 4 == 0);
-    _mm256_load_pd(s.group(q).x[c].as_ptr())
+unsafe fn centres(xr: &[(DVec3, f64)], b: [u32; 4]) -> [V; 4] {
+    assert!(b.iter().all(|&b| (b as usize) < xr.len()));
+    centres_unchecked(xr, b)
 }
+
+/// [`centres`] without the bound check.
+///
+/// # Safety
+/// Every index must be below `xr.len()`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn centres_unchecked(xr: &[(DVec3, f64)], b: [u32; 4]) -> [V; 4] {
+    let row = |l: usize| _mm256_loadu_pd(xr.as_ptr().add(b[l] as usize) as *const f64);
+    transpose(row(0), row(1), row(2), row(3))
+}
+
+type V = __m256d;
 
 #[inline]
 #[target_feature(enable = "avx2")]
@@ -514,6 +589,7 @@ unsafe fn kinematics(kin: &[Kin<D3>], b: [usize; 4]) -> (V3, V3, V) {
 #[target_feature(enable = "avx2")]
 unsafe fn kernel(
     s: &mut Stage,
+    xr: &[(DVec3, f64)],
     kin: &[Kin<D3>],
     hist: *mut ContactHistory<D3>,
     t: &SimdTable,
@@ -536,12 +612,16 @@ unsafe fn kernel(
         let pv = match uniform {
             Some(u) => u,
             None => {
-                let law = |l: usize| &t.params[s.idx(U_LAW, q + l)];
+                let law = |l: usize| {
+                    let (_, i, j) = s.kij(q + l);
+                    let m = |b: usize| kin[b].material as usize;
+                    &t.params[m(i) * t.n + m(j)]
+                };
                 let (a, b, c, d) = (law(0), law(1), law(2), law(3));
                 std::array::from_fn(|m| lanes([a[m], b[m], c[m], d[m]]))
             }
         };
-        group(s, q, kin, hist, t, &pv, overlap_limit, dt);
+        group(s, q, xr, kin, hist, t, &pv, overlap_limit, dt);
     }
 }
 
@@ -552,6 +632,7 @@ unsafe fn kernel(
 unsafe fn group(
     s: &mut Stage,
     q: usize,
+    xr: &[(DVec3, f64)],
     kin: &[Kin<D3>],
     hist: *mut ContactHistory<D3>,
     t: &SimdTable,
@@ -559,22 +640,24 @@ unsafe fn group(
     overlap_limit: f64,
     dt: f64,
 ) {
-    let idx = |c: usize| s.group(q).u[c].map(|x| x as usize);
-    let (bi, bj, bk) = (idx(U_I), idx(U_J), idx(U_K));
+    let lanes_of = |v: &[u32]| -> [u32; 4] { v[q..q + 4].try_into().unwrap() };
+    let (ui, uj) = (lanes_of(&s.i), lanes_of(&s.j));
+    let wide = |u: [u32; 4]| u.map(|x| x as usize);
+    let (bi, bj, bk) = (wide(ui), wide(uj), wide(lanes_of(&s.k)));
     let zero = _mm256_setzero_pd();
     let one = splat(1.0);
     let half = splat(0.5);
     let vdt = splat(dt);
 
     // Geometry, as the scalar pair loop.
+    let [xi, yi, zi, ri] = centres(xr, ui);
+    let [xj, yj, zj, rj] = centres(xr, uj);
     let d = V3 {
-        x: ld(s, C_DX, q),
-        y: ld(s, C_DX + 1, q),
-        z: ld(s, C_DX + 2, q),
+        x: sub(xj, xi),
+        y: sub(yj, yi),
+        z: sub(zj, zi),
     };
-    let d2 = ld(s, C_D2, q);
-    let ri = ld(s, C_RI, q);
-    let rj = ld(s, C_RJ, q);
+    let d2 = d.dot(d);
     let dist = _mm256_sqrt_pd(d2);
     let inv = _mm256_div_pd(one, dist);
     let positive = _mm256_cmp_pd::<_CMP_GT_OQ>(dist, zero);
@@ -791,27 +874,37 @@ mod tests {
         for table in tables() {
             let lt = LinearTable::new(&table).unwrap();
             let t = SimdTable::new(&lt).expect("one shape");
-            let nballs = 64;
+            // Two balls of their own per contact, placed to give the contact's offset.
+            let ncontacts = 203;
+            let nballs = 2 * ncontacts;
             let kin: Vec<Kin<D3>> = (0..nballs)
                 .map(|b| Kin {
                     vel: r.vec() * 0.5,
                     // Spins up to ±400 rad/s: twists beyond 1e-3 rad at Δt = 1e-5 s.
                     spin: r.vec() * if b % 3 == 0 { 400.0 } else { 20.0 },
                     mass: 1e-3 * (1.0 + r.next()),
-                    material: (b % 2) as u32,
+                    // Every material pair: (0, 0), (0, 1), (1, 0), (1, 1) by turns.
+                    material: if b % 2 == 0 {
+                        (b / 2 % 2) as u32
+                    } else {
+                        (b / 4 % 2) as u32
+                    },
                     _pad: 0,
                 })
                 .collect();
-            let radius: Vec<f64> = (0..nballs).map(|_| 0.004 + 0.002 * r.next()).collect();
+            let mut xr = vec![(DVec3::ZERO, 0.0); nballs];
             let mut hist = Vec::new();
             let mut s = Stage::default();
-            s.reset(203);
-            for k in 0..203 {
-                let (i, j) = (k % nballs, (k * 7 + 1) % nballs);
-                let (ri, rj) = (radius[i], radius[j]);
+            s.reset(ncontacts);
+            for k in 0..ncontacts {
+                let (i, j) = (2 * k, 2 * k + 1);
+                let (ri, rj) = (0.004 + 0.002 * r.next(), 0.004 + 0.002 * r.next());
                 let dir = r.vec();
                 let n = dir / dir.length();
                 let d = n * ((ri + rj) * (1.0 - 0.02 * r.next()));
+                let pi = r.vec() * 0.3;
+                xr[i] = (pi, ri);
+                xr[j] = (pi + d, rj);
                 let (fs, flags) = match k % 4 {
                     0 => (DVec3::ZERO, 0),
                     1 => (DVec3::ZERO, ACTIVE),
@@ -821,19 +914,18 @@ mod tests {
                     ),
                 };
                 hist.push(ContactHistory::<D3> { fs, flags });
-                let law = (kin[i].material as usize * 2 + kin[j].material as usize) as u32;
-                s.put(s.len, k, i, j, law, d, d.norm2(), ri, rj);
+                s.put(s.len, k, i, j);
                 s.len += 1;
             }
             s.finish();
             let before = hist.clone();
-            unsafe { kernel(&mut s, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
+            unsafe { kernel(&mut s, &xr, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
             let (mut big_twist, mut slid, mut watched) = (0, 0, 0);
             for q in 0..s.len {
-                let (k, i, j) = (s.idx(U_K, q), s.idx(U_I, q), s.idx(U_J, q));
+                let (k, i, j) = s.kij(q);
                 let (a, b) = (&kin[i], &kin[j]);
-                let (ri, rj) = (radius[i], radius[j]);
-                let d = s.vec3(C_DX, q);
+                let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
+                let d = pj - pi;
                 let dist = d.norm2().sqrt();
                 let n = d * (1.0 / dist);
                 let gap = dist - (ri + rj);
