@@ -817,25 +817,63 @@ fn damped(f: f64, v: f64, alpha: f64) -> f64 {
 }
 
 /// A gather loop over a range of balls.
+///
+/// # Safety
+/// An AVX2 loop ([`gather_avx2`]) may be called only where the processor has AVX2.
 type GatherLoop<D> =
-    fn(&GatherViews<'_, D>, std::ops::Range<usize>) -> (OverlapWatch, Option<usize>, f64);
+    unsafe fn(&GatherViews<'_, D>, std::ops::Range<usize>) -> (OverlapWatch, Option<usize>, f64);
 
-/// [`gather_block`] for the mirrors' switches.
+/// The gather loop for the mirrors' switches, compiled for AVX2 where the processor has it.
 fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
     commit: bool,
     drift: bool,
 ) -> GatherLoop<D> {
-    match (commit, drift) {
-        (false, false) => gather_block::<D, ENERGY, MAG, false, false>,
-        (false, true) => gather_block::<D, ENERGY, MAG, false, true>,
-        (true, false) => gather_block::<D, ENERGY, MAG, true, false>,
-        (true, true) => gather_block::<D, ENERGY, MAG, true, true>,
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") {
+        return match (commit, drift) {
+            (false, false) => gather_avx2::<D, ENERGY, MAG, false, false>,
+            (false, true) => gather_avx2::<D, ENERGY, MAG, false, true>,
+            (true, false) => gather_avx2::<D, ENERGY, MAG, true, false>,
+            (true, true) => gather_avx2::<D, ENERGY, MAG, true, true>,
+        };
     }
+    match (commit, drift) {
+        (false, false) => gather_plain::<D, ENERGY, MAG, false, false>,
+        (false, true) => gather_plain::<D, ENERGY, MAG, false, true>,
+        (true, false) => gather_plain::<D, ENERGY, MAG, true, false>,
+        (true, true) => gather_plain::<D, ENERGY, MAG, true, true>,
+    }
+}
+
+/// [`gather_block`] as compiled for any x86-64 (or other) processor.
+///
+/// # Safety
+/// None beyond the views' own (a plain `unsafe fn` to share the loop's pointer type).
+unsafe fn gather_plain<D: Dim, const E: bool, const M: bool, const C: bool, const R: bool>(
+    g: &GatherViews<'_, D>,
+    range: std::ops::Range<usize>,
+) -> (OverlapWatch, Option<usize>, f64) {
+    gather_block::<D, E, M, C, R>(g, range)
+}
+
+/// [`gather_block`] compiled with AVX2's three-operand instructions and wider registers: the
+/// same IEEE operations in the same order (nothing is fused: Rust does not contract), so the
+/// same bits, in fewer instructions.
+///
+/// # Safety
+/// The processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn gather_avx2<D: Dim, const E: bool, const M: bool, const C: bool, const R: bool>(
+    g: &GatherViews<'_, D>,
+    range: std::ops::Range<usize>,
+) -> (OverlapWatch, Option<usize>, f64) {
+    gather_block::<D, E, M, C, R>(g, range)
 }
 
 /// The gather of balls `range` (see [`gather`]); `ENERGY`, `MAG`: as the force parameters'
 /// `energy` and `magnitudes`; `COMMIT`, `DRIFT`: as the mirrors' `commit` and `drift`.
-#[inline(never)]
+#[inline(always)]
 fn gather_block<
     D: Dim,
     const ENERGY: bool,
@@ -1102,7 +1140,8 @@ pub(crate) fn gather<D: Dim>(
     const BLOCK: usize = 512;
     let watch = (0..n.div_ceil(BLOCK))
         .into_par_iter()
-        .map(|blk| run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)))
+        // SAFETY: `gather_loop` picks an AVX2 loop only where the processor has AVX2.
+        .map(|blk| unsafe { run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)) })
         .reduce(
             || (OverlapWatch::default(), None, 0.0),
             |(wa, ba, da), (wb, bb, db)| (worse(wa, wb), ba.or(bb), da.max(db)),

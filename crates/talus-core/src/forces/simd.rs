@@ -246,65 +246,77 @@ impl Stage {
 
 /// The pair loop of [`super::block_pass`] for the specialised linear law in 3D with the
 /// kernel. Same results, bit for bit.
-#[allow(clippy::needless_range_loop)] // pair index k addresses several arrays
 pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
     let nb = v.xr.len();
-    let (xr, kin, start) = (v.xr, v.kin, v.start);
     let block = force_block(nb);
     (0..nb.div_ceil(block))
         .into_par_iter()
         .map(|blk| {
             STAGE.with(|s| {
                 let s = &mut *s.borrow_mut();
-                let base = blk * block;
-                let end = ((blk + 1) * block).min(nb);
-                // SAFETY: balls base..end belong to this task alone.
-                let (fb, mb, gb) = unsafe { block_sums::<D3, MAG>(v, base, end) };
-                let mut watch = OverlapWatch::default();
-                // The block's balls a few dozen at a time, each run through the three phases
-                // while its staged contacts are in cache. Pair order is kept: the runs follow
-                // each other, and so do the pairs within one.
-                for lo in (base..end).step_by(STAGE_BALLS) {
-                    let hi = (lo + STAGE_BALLS).min(end);
-                    s.reset((start[hi] - start[lo]) as usize);
-                    // Phase 1: far pairs, and the touching ones staged.
-                    // SAFETY: `available()` was checked by the caller; the run's pairs (their
-                    // state bytes, slots and histories) belong to this task.
-                    let staged =
-                        unsafe { stage_pairs(s, v, start[lo] as usize, start[hi] as usize) };
-                    s.len = staged;
-                    s.finish();
-                    // Phase 2: the law, four contacts at a time.
-                    // SAFETY: `available()` was checked by the caller; the staged pair indices
-                    // are this block's, so their histories are read by this task alone.
-                    unsafe { kernel(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt) };
-                    // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
-                    // pair order after the shares from earlier balls' pairs, as in the scalar
-                    // loop (which holds it in a register).
-                    for q in 0..s.len {
-                        let (k, i, j) = s.kij(q);
-                        let f = s.vec3(C_F, q);
-                        let tj = s.vec3(C_TJ, q);
-                        fb[i - base] -= f;
-                        mb[i - base] += s.vec3(C_TI, q);
-                        let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
-                        if MAG {
-                            gb[i - base] += fnorm;
-                        }
-                        // The kernel wrote the pair's history, which is active, so not fresh.
-                        let sums = (&mut *fb, &mut *mb, &mut *gb);
-                        let share = PairForce { f, tj };
-                        share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
-                        if s.over(q) {
-                            let gap = s.get(C_GAP, q);
-                            watch_overlap(&mut watch, gap, (i, xr[i].1), (j, xr[j].1));
-                        }
-                    }
-                }
-                watch
+                let (base, end) = (blk * block, ((blk + 1) * block).min(nb));
+                // SAFETY: `available()` was checked by the caller; balls base..end (and their
+                // pairs) belong to this task alone.
+                unsafe { one_block::<MAG>(s, v, t, dt, base, end) }
             })
         })
         .reduce(OverlapWatch::default, worse)
+}
+
+/// Force block base..end through the three phases (all compiled for AVX2).
+///
+/// # Safety
+/// AVX2 must be present; balls base..end and their pairs must belong to the calling task.
+#[target_feature(enable = "avx2")]
+#[allow(clippy::needless_range_loop)] // pair index k addresses several arrays
+unsafe fn one_block<const MAG: bool>(
+    s: &mut Stage,
+    v: &Views<D3>,
+    t: &SimdTable,
+    dt: f64,
+    base: usize,
+    end: usize,
+) -> OverlapWatch {
+    let (xr, kin, start) = (v.xr, v.kin, v.start);
+    let (fb, mb, gb) = block_sums::<D3, MAG>(v, base, end);
+    let mut watch = OverlapWatch::default();
+    // The block's balls a few dozen at a time, each run through the three phases
+    // while its staged contacts are in cache. Pair order is kept: the runs follow
+    // each other, and so do the pairs within one.
+    for lo in (base..end).step_by(STAGE_BALLS) {
+        let hi = (lo + STAGE_BALLS).min(end);
+        s.reset((start[hi] - start[lo]) as usize);
+        // Phase 1: far pairs, and the touching ones staged.
+        let staged = stage_pairs(s, v, start[lo] as usize, start[hi] as usize);
+        s.len = staged;
+        s.finish();
+        // Phase 2: the law, four contacts at a time. The staged pair indices are this
+        // block's, so their histories are read by this task alone.
+        kernel(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
+        // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
+        // pair order after the shares from earlier balls' pairs, as in the scalar
+        // loop (which holds it in a register).
+        for q in 0..s.len {
+            let (k, i, j) = s.kij(q);
+            let f = s.vec3(C_F, q);
+            let tj = s.vec3(C_TJ, q);
+            fb[i - base] -= f;
+            mb[i - base] += s.vec3(C_TI, q);
+            let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
+            if MAG {
+                gb[i - base] += fnorm;
+            }
+            // The kernel wrote the pair's history, which is active, so not fresh.
+            let sums = (&mut *fb, &mut *mb, &mut *gb);
+            let share = PairForce { f, tj };
+            share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
+            if s.over(q) {
+                let gap = s.get(C_GAP, q);
+                watch_overlap(&mut watch, gap, (i, xr[i].1), (j, xr[j].1));
+            }
+        }
+    }
+    watch
 }
 
 /// Phase 1 over pairs k0..k1: the touching pairs appended to the stage in pair order, and
