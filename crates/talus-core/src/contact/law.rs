@@ -27,8 +27,10 @@ pub const BONDED: u8 = 8;
 
 /// What a contact remembers between cycles, hot part: read and written every cycle of every
 /// touching contact, so it is kept small (32 bytes in 3D).
+/// (`repr(C)`: the linear kernel loads the shear force from the start of the record.)
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
+#[repr(C)]
 pub struct ContactHistory<D: Dim> {
     /// Shear spring force [N], global coordinates, in the contact plane.
     pub fs: D::Vector,

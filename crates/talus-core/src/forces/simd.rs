@@ -112,13 +112,13 @@ pub(crate) struct Stage {
 #[repr(C, align(32))]
 struct Group {
     x: [[f64; 4]; NCOL],
-    /// 1 where the overlap exceeds the watch's limit.
-    over: [u8; 4],
+    /// Bit l set where lane l's overlap exceeds the watch's limit.
+    over: u8,
 }
 
 const EMPTY: Group = Group {
     x: [[0.0; 4]; NCOL],
-    over: [0; 4],
+    over: 0,
 };
 
 const C_F: usize = 0;
@@ -132,10 +132,12 @@ const NCOL: usize = 11;
 /// packing, 25 KB) stay in the level-1 and level-2 caches between the three phases.
 const STAGE_BALLS: usize = 64;
 
-// The kernel loads a ball's centre and radius as one row of four numbers.
+// The kernel loads a ball's centre and radius as one row of four numbers, and a contact's
+// shear force as the first three numbers of its history.
 const _: () = assert!(
     std::mem::size_of::<(DVec3, f64)>() == 32 && std::mem::offset_of!((DVec3, f64), 1) == 24
 );
+const _: () = assert!(std::mem::offset_of!(ContactHistory<D3>, fs) == 0);
 
 thread_local! {
     static STAGE: std::cell::RefCell<Stage> = std::cell::RefCell::new(Stage::default());
@@ -208,7 +210,7 @@ impl Stage {
     }
     #[inline(always)]
     fn over(&self, q: usize) -> bool {
-        self.group(q).over[q % 4] != 0
+        self.group(q).over & (1 << (q % 4)) != 0
     }
     #[inline(always)]
     fn vec3(&self, c: usize, q: usize) -> DVec3 {
@@ -690,10 +692,14 @@ unsafe fn group(
 
     // History: the shear force turned with the contact plane (D3::follow_plane).
     let h = |l: usize| &*(hist.add(bk[l]) as *const ContactHistory<D3>);
+    // Each history's shear force as a row of three (the fourth number is not read).
+    let three = _mm256_setr_epi64x(-1, -1, -1, 0);
+    let row = |l: usize| _mm256_maskload_pd(hist.add(bk[l]) as *const f64, three);
+    let [fx, fy, fz, _] = transpose(row(0), row(1), row(2), row(3));
     let fs0 = V3 {
-        x: lanes([h(0).fs.x, h(1).fs.x, h(2).fs.x, h(3).fs.x]),
-        y: lanes([h(0).fs.y, h(1).fs.y, h(2).fs.y, h(3).fs.y]),
-        z: lanes([h(0).fs.z, h(1).fs.z, h(2).fs.z, h(3).fs.z]),
+        x: fx,
+        y: fy,
+        z: fz,
     };
     let old_flags = [h(0).flags, h(1).flags, h(2).flags, h(3).flags];
     let act = |l: usize| {
@@ -814,19 +820,15 @@ unsafe fn group(
         overlap,
         mul(splat(overlap_limit), rr),
     ));
-    // The new histories, lane by lane (a padding lane repeats the last contact: skipped).
-    let (mut hx, mut hy, mut hz) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-    _mm256_storeu_pd(hx.as_mut_ptr(), fs.x);
-    _mm256_storeu_pd(hy.as_mut_ptr(), fs.y);
-    _mm256_storeu_pd(hz.as_mut_ptr(), fs.z);
+    s.group_mut(q).over = over as u8;
+    // The new histories, all four lanes: a padding lane repeats the last contact, whose
+    // inputs were all read above, so it writes the same numbers to the same history again.
+    let rows = transpose(fs.x, fs.y, fs.z, zero);
     let slid = _mm256_movemask_pd(sliding);
-    let real = (s.len - q).min(4);
-    for (l, old) in old_flags.iter().enumerate().take(real) {
-        let sl = if slid & (1 << l) != 0 { SLIDING } else { 0 };
-        let h = &mut *hist.add(bk[l]);
-        h.fs = DVec3::new(hx[l], hy[l], hz[l]);
-        h.flags = ACTIVE | sl | (old & BONDED);
-        s.group_mut(q).over[l] = ((over >> l) & 1) as u8;
+    for l in 0..4 {
+        _mm256_maskstore_pd(hist.add(bk[l]) as *mut f64, three, rows[l]);
+        let sl = ((slid >> l) & 1) as u8 * SLIDING;
+        (*hist.add(bk[l])).flags = ACTIVE | sl | (old_flags[l] & BONDED);
     }
 }
 
