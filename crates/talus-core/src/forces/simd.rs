@@ -365,6 +365,16 @@ unsafe fn stage_pairs(s: &mut Stage, v: &Views<D3>, k0: usize, k1: usize) -> usi
         _mm_storeu_si128(s.i.as_mut_ptr().add(staged) as *mut __m128i, squeeze(iv));
         _mm_storeu_si128(s.j.as_mut_ptr().add(staged) as *mut __m128i, squeeze(jv));
         staged += touch.count_ones() as usize;
+        // The kernel will read these pairs' histories (for the touching ones) and their
+        // second balls' records: ask for them now, while the gap tests run.
+        let hist = v.hist.as_mut_ptr();
+        _mm_prefetch::<_MM_HINT_T0>(hist.add(k) as *const i8);
+        _mm_prefetch::<_MM_HINT_T0>(hist.add(k + 2) as *const i8);
+        for l in 0..4 {
+            _mm_prefetch::<_MM_HINT_T0>(
+                v.kin.as_ptr().add(*cj.get_unchecked(k + l) as usize) as *const i8
+            );
+        }
         // Lanes whose state byte is set (a history or a slot to clear) but that do not touch.
         let st4 = (state.add(k) as *const u32).read_unaligned();
         let zero_bytes = _mm_movemask_epi8(_mm_cmpeq_epi8(
