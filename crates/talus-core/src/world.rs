@@ -610,6 +610,25 @@ impl<D: Dim> World<D> {
         Ok(())
     }
 
+    /// Run at most n cycles (at least one), stopping after the first that ends at a time
+    /// for which `stop` holds; returns the number run. Fused as [`World::cycle`], with the
+    /// same bits as calls of [`World::step`] until the same condition: the time a cycle ends
+    /// at is known before its gather (`time + dt`, the very addition the cycle makes), so the
+    /// gather knows whether another cycle follows.
+    pub fn cycle_until(&mut self, n: u64, stop: impl Fn(f64) -> bool) -> Result<u64, StepError> {
+        let mut done = 0;
+        while done < n.max(1) {
+            let last = done + 1 >= n || !self.primed || stop(self.time + self.dt);
+            self.advance(!last)?;
+            done += 1;
+            if stop(self.time) {
+                break;
+            }
+        }
+        debug_assert!(self.pending.is_none());
+        Ok(done)
+    }
+
     /// Set the local damping coefficient α of every ball (any time).
     pub fn set_local_damping(&mut self, alpha: f64) {
         self.balls.damp.iter_mut().for_each(|d| *d = alpha);

@@ -15,7 +15,7 @@ use crate::progress::{Observer, Progress};
 use crate::state::{Initial, RunState};
 use crate::summary::{self, Summary};
 use crate::triggers;
-use crate::validate::{self, Scenario};
+use crate::validate::{self, Scenario, When};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -331,6 +331,35 @@ fn ground<D: Dim>(terrain: &Terrain, st: &RunState, lo: f64, hi: f64) -> Vec<(f6
     }
 }
 
+/// Cycles run at most between two looks at the loop's outputs, triggers and stop request.
+const CHUNK: u64 = 16;
+
+/// Whether the run loop has something to do at time t besides cycling: a history row, a
+/// VTK frame or a snapshot, a trigger that is due, or the end (the loop's own tests).
+fn event_at(sc: &Scenario, st: &RunState, end: f64, t: f64) -> bool {
+    let reached = |at: f64| t >= at - 1e-12;
+    if reached(end) || reached(st.next_history) || (sc.output.vtk && reached(st.next_vtk)) {
+        return true;
+    }
+    if sc.output.figures {
+        let snaps = sc.output.snapshots.iter().enumerate();
+        if snaps
+            .filter(|(k, _)| !st.snapshots_done[*k])
+            .any(|(_, &s)| reached(s))
+        {
+            return true;
+        }
+    }
+    sc.events.iter().enumerate().any(|(k, e)| {
+        let due = match e.when {
+            When::Time(d) => Some(d),
+            When::On(..) => st.due[k],
+        };
+        // `triggers::apply_due`'s test.
+        !st.fired[k] && due.is_some_and(|d| !(t + 1e-12 < d))
+    })
+}
+
 fn run_loop<D: Dim>(
     sc: &Scenario,
     w: &mut World<D>,
@@ -439,13 +468,34 @@ fn run_loop<D: Dim>(
         if let Some(q) = &st.quake {
             crate::quake::apply_base(q, w);
         }
-        if let Err(e) = w.step() {
-            hist.flush()?;
-            mon.flush()?;
-            return Err(e.into());
+        // Cycles up to the next thing the loop above does (an output, a trigger, the end), in
+        // chunks that keep the progress line and the stop request live. A quake moves the
+        // terrain every cycle, so it goes one cycle at a time. The cycles of a chunk are fused
+        // (one pass over the balls fewer each) and give the bits of single steps.
+        let chunk = if st.quake.is_some() {
+            1
+        } else {
+            budget.min(CHUNK)
+        };
+        let before = w.steps;
+        let ran = {
+            let st = &*st;
+            w.cycle_until(chunk, |t| event_at(sc, st, end, t))
+        };
+        let done = w.steps - before;
+        match ran {
+            Ok(_) => {
+                st.run_steps += done;
+                budget -= done;
+            }
+            Err(e) => {
+                // The failed cycle is not counted, as before.
+                st.run_steps += done.saturating_sub(1);
+                hist.flush()?;
+                mon.flush()?;
+                return Err(e.into());
+            }
         }
-        st.run_steps += 1;
-        budget -= 1;
         if last_wall.elapsed().as_secs_f64() > 0.25 {
             let dtw = last_wall.elapsed().as_secs_f64();
             let ke = st.history.last().map_or(0.0, |r| r[col::KE]);

@@ -312,3 +312,33 @@ fn large_force_blocks_are_bit_identical() {
         "specialised and composed laws differ"
     );
 }
+
+/// `cycle_until` stops after the first cycle whose end time meets the condition, or after n
+/// cycles, with the bits of a loop of `step` that tests the same condition after each step.
+#[test]
+fn cycle_until_stops_where_a_step_loop_would() {
+    let (mut a, mut b) = (scene(), scene());
+    a.step().unwrap();
+    b.step().unwrap();
+    for (n, cycles) in [(1000, 40.5), (25, 40.5), (1000, 0.2), (1, 3.0)] {
+        let t_stop = a.time + cycles * a.dt;
+        let stop = |t: f64| t >= t_stop;
+        let ran = a.cycle_until(n, stop).unwrap();
+        let mut m = 0;
+        loop {
+            b.step().unwrap();
+            m += 1;
+            if stop(b.time) || m == n {
+                break;
+            }
+        }
+        assert_eq!(ran, m, "cycles run (n = {n}, {cycles} cycles to the stop)");
+        assert_eq!(full_state(&a), full_state(&b), "after {} steps", a.steps);
+        // A change from outside between chunks must be seen by the next chunk's first drift
+        // (it would be missed had the chunk's last cycle drifted ahead).
+        for w in [&mut a, &mut b] {
+            w.balls.vel[3] = DVec3::new(0.0, 0.0, 0.1 * cycles);
+        }
+    }
+    assert!(a.steps > 60, "the chunks must have run: {}", a.steps);
+}
