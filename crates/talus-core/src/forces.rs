@@ -806,14 +806,19 @@ struct GatherViews<'a, D: Dim> {
     drift: (f64, &'a [D::Vector]),
 }
 
-/// Cundall's local damping of a force component f acting with velocity component v:
-/// f (1 − α sign(f v)), the sign 0 where f v = 0. (Formed without a branch: the sign of f v
+/// sign(f v) for local damping, 0 where f v = 0. (Formed without a branch: the sign of f v
 /// is unpredictable from one ball to the next.)
 #[inline(always)]
-fn damped(f: f64, v: f64, alpha: f64) -> f64 {
+fn damping_sign(f: f64, v: f64) -> f64 {
     let fv = f * v;
-    let sign = (fv > 0.0) as i32 - (fv < 0.0) as i32;
-    f * (1.0 - alpha * sign as f64)
+    ((fv > 0.0) as i32 - (fv < 0.0) as i32) as f64
+}
+
+/// Cundall's local damping of a force component f acting with velocity component v:
+/// f (1 − α sign(f v)).
+#[inline(always)]
+fn damped(f: f64, v: f64, alpha: f64) -> f64 {
+    f * (1.0 - alpha * damping_sign(f, v))
 }
 
 /// A gather loop over a range of balls.
@@ -1051,12 +1056,12 @@ fn gather_block<
                 // half-step velocity is wrong by O(Δt) per oscillation.
                 for k in 0..D::N {
                     let (fk, vk) = (f.comp(k), v.comp(k));
-                    let s = (fk * vk).signum() * ((fk * vk != 0.0) as i32 as f64);
+                    let s = damping_sign(fk, vk);
                     e_loc += alpha * s * fk * (vk + 0.5 * p.dt * a.comp(k));
                 }
                 for k in 0..<D::Ang as Vector>::DOF {
                     let (mk, wk) = (m.comp(k), w.comp(k));
-                    let s = (mk * wk).signum() * ((mk * wk != 0.0) as i32 as f64);
+                    let s = damping_sign(mk, wk);
                     e_loc += alpha * s * mk * (wk + 0.5 * p.dt * aw.comp(k));
                 }
             }
