@@ -772,8 +772,18 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     /// Some((Δt, reference positions)): after the second half kick, do the next cycle's
     /// first half kick and drift into the copies (not the ball arrays), measuring the
     /// largest squared displacement from the reference positions (when there is one per ball).
+    /// Such a gather defers the ball arrays' end state (see [`gather`]).
     pub drift: Option<(f64, &'a [D::Vector])>,
+    /// Per wall-touching ball (at the index of its first wall entry): the wall force, moment
+    /// and Σ|F| of the last gather with `drift`, which a replay takes instead of evaluating
+    /// the wall contacts (whose histories have advanced) again.
+    pub wall_sums: &'a mut Vec<WallSum<D>>,
+    /// Redo the last gather, which had `drift`, without it: the error path of a fused cycle.
+    pub replay: bool,
 }
+
+/// A ball's summed wall force, moment and Σ|F| (see [`Mirrors::wall_sums`]).
+pub(crate) type WallSum<D> = (<D as Dim>::Vector, <D as Dim>::Ang, f64);
 
 /// What [`gather_block`] reads and writes: the ball arrays (taken out of `Balls` for the
 /// pass), the force pass's copies, and the switches.
@@ -790,6 +800,7 @@ struct GatherViews<'a, D: Dim> {
     ang_acc: SharedMut<D::Ang>,
     mag: SharedMut<f64>,
     walls_of: SharedMut<WallContact<D>>,
+    wall_sums: SharedMut<WallSum<D>>,
     energy: SharedMut<[f64; 5]>,
     /// The number of balls (the taken arrays are missing from `balls`).
     n: usize,
@@ -804,6 +815,8 @@ struct GatherViews<'a, D: Dim> {
     commit: f64,
     /// Δt of the next drift and the reference positions (with `DRIFT`).
     drift: (f64, &'a [D::Vector]),
+    /// As [`Mirrors::replay`].
+    replay: bool,
 }
 
 /// sign(f v) for local damping, 0 where f v = 0. (Formed without a branch: the sign of f v
@@ -919,17 +932,24 @@ fn gather_block<
         let b = lo + o;
         // SAFETY (all accesses through the views): index b belongs to this task.
         // With `COMMIT`, the mirrors hold this cycle's drift, which the ball arrays take now:
-        // the same values the drift pass would have written.
-        let (x, v, w) = if COMMIT {
+        // the same values the drift pass would have written. (With `DRIFT` too, the
+        // velocities are these half-step ones until the chain's last gather: see [`gather`].)
+        // (The copies also hold the radius, mass and material: three streams fewer to read.)
+        let (x, v, w, r, mb, mat) = if COMMIT {
             unsafe {
-                let (x, _) = *g.xr.get(b);
+                let (x, r) = *g.xr.get(b);
                 let k = &*g.kin.get(b);
-                *g.pos.get(b) = x;
                 *g.disp.get(b) += k.vel * g.commit;
-                (x, k.vel, k.spin)
+                *g.pos.get(b) = x;
+                if DRIFT {
+                    *g.vel.get(b) = k.vel;
+                    *g.spin.get(b) = k.spin;
+                }
+                (x, k.vel, k.spin, r, k.mass, k.material as u16)
             }
         } else {
-            unsafe { (*g.pos.get(b), *g.vel.get(b), *g.spin.get(b)) }
+            let (x, v, w) = unsafe { (*g.pos.get(b), *g.vel.get(b), *g.spin.get(b)) };
+            (x, v, w, radius[o], mass[o], material[o])
         };
         // SAFETY: as above.
         let (mut f, mut m) = unsafe { (*g.force.get(b), *g.moment.get(b)) };
@@ -945,39 +965,54 @@ fn gather_block<
         let mut en = [0.0f64; 4];
         if have_walls {
             let (s, e) = (wstart[o] as usize, wstart[o + 1] as usize);
-            if e > s {
+            if e > s && g.replay {
+                // SAFETY: ball b owns slot s.
+                let (fw, mw, gw) = unsafe { *g.wall_sums.get(s) };
+                f += fw;
+                m += mw;
+                if MAG {
+                    mag += gw;
+                }
+            } else if e > s {
                 // SAFETY: ball b owns entries s..e.
                 let ents = unsafe { g.walls_of.range(s, e) };
                 let ball = BallNow {
                     x,
-                    r: radius[o],
-                    m: mass[o],
+                    r,
+                    m: mb,
                     v,
                     w,
-                    mat: material[o],
+                    mat,
                 };
                 let (fw, mw) = ball_wall_contacts(b, &ball, g.walls, ents, p, &mut watch, &mut en);
                 f += fw;
                 m += mw;
+                let mut gw = 0.0;
                 if MAG {
                     for q in ents.iter() {
-                        mag += q.force.norm();
+                        gw += q.force.norm();
                     }
+                    mag += gw;
+                }
+                if DRIFT {
+                    // SAFETY: ball b owns slot s.
+                    unsafe { *g.wall_sums.get(s) = (fw, mw, gw) };
                 }
             }
         }
-        let mb = mass[o];
         let fg = p.gravity * mb + applied[o];
         f += fg;
         if MAG {
             mag += fg.norm();
         }
         // SAFETY: index b is written only by this task.
-        unsafe {
-            *g.force.get(b) = f;
-            *g.moment.get(b) = m;
-            if MAG {
-                *g.mag.get(b) = mag;
+        if !DRIFT {
+            unsafe {
+                *g.force.get(b) = f;
+                *g.moment.get(b) = m;
+                if MAG {
+                    *g.mag.get(b) = mag;
+                }
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
@@ -1013,11 +1048,13 @@ fn gather_block<
             (v, w)
         };
         // SAFETY: index b is written only by this task.
-        unsafe {
-            *g.acc.get(b) = a;
-            *g.ang_acc.get(b) = aw;
-            *g.vel.get(b) = vn;
-            *g.spin.get(b) = wn;
+        if !DRIFT {
+            unsafe {
+                *g.acc.get(b) = a;
+                *g.ang_acc.get(b) = aw;
+                *g.vel.get(b) = vn;
+                *g.spin.get(b) = wn;
+            }
         }
         // A sum of all the numbers is finite when they all are (but for an overflow of the
         // sum itself, which the exact test then clears).
@@ -1039,8 +1076,8 @@ fn gather_block<
             let xn = x + vh * dt;
             // SAFETY: index b is written only by this task.
             unsafe {
-                *g.xr.get(b) = (xn, radius[o]);
-                *g.kin.get(b) = Kin::new(vh, wh, mb, material[o]);
+                *g.xr.get(b) = (xn, r);
+                *g.kin.get(b) = Kin::new(vh, wh, mb, mat);
             }
             if have_ref {
                 max_d2 = max_d2.max((xn - refp[o]).norm2());
@@ -1080,6 +1117,16 @@ fn gather_block<
 /// wall overlap, the first ball whose position or velocities are not finite, and the largest
 /// squared displacement of that next drift (0 without one); (when tracking) fills per-ball
 /// energies.
+///
+/// A gather with that next drift (one inside a chain of fused cycles) defers the end state:
+/// the ball arrays take only the drift the copies held (position, displacement, and the
+/// half-step velocities), and keep the force pass's sums in `force` and `moment`; the
+/// accelerations, summed forces and end velocities stay in the copies' next drift alone. So
+/// the balls' arrays are streamed once less per cycle. The chain's last gather (no next
+/// drift) writes the end state whole. Should a deferring gather end in error, a replay
+/// (`mirrors.replay`, without the drift) writes the end state that an unfused gather would
+/// have: everything it reads is still in place, but for the wall contacts, whose sums it
+/// takes from `mirrors.wall_sums`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gather<D: Dim>(
     balls: &mut Balls<D>,
@@ -1096,9 +1143,15 @@ pub(crate) fn gather<D: Dim>(
         kin,
         commit,
         drift,
+        wall_sums,
+        replay,
     } = mirrors;
     let fused = commit.is_some() || drift.is_some();
     assert!(!fused || (xr.len() == n && kin.len() == n));
+    assert!(!replay || (!fused && wall_sums.len() == wc.entries.len()));
+    if drift.is_some() {
+        wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
+    }
     let mut pos = std::mem::take(&mut balls.pos);
     let mut disp = std::mem::take(&mut balls.disp);
     if p.energy {
@@ -1124,6 +1177,7 @@ pub(crate) fn gather<D: Dim>(
         ang_acc: SharedMut::new(&mut ang_acc),
         mag: SharedMut::new(&mut fmag),
         walls_of: SharedMut::new(&mut wc.entries),
+        wall_sums: SharedMut::new(wall_sums.as_mut_slice()),
         energy: SharedMut::new(ball_energy.as_mut_slice()),
         n,
         balls: &*balls,
@@ -1133,6 +1187,7 @@ pub(crate) fn gather<D: Dim>(
         p,
         commit: commit.unwrap_or(0.0),
         drift: drift.unwrap_or((0.0, &[])),
+        replay,
     };
     // Each combination of switches gets its own loop, without per-ball tests of them.
     let (c, d) = (commit.is_some(), drift.is_some());

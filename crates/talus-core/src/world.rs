@@ -178,6 +178,9 @@ pub struct World<D: Dim> {
     /// The largest squared displacement from the reference positions of that drift.
     #[serde(skip)]
     pending_d2: f64,
+    /// The wall sums of the last fused gather, for its replay on error.
+    #[serde(skip)]
+    wall_sums: Vec<crate::forces::WallSum<D>>,
 }
 
 impl<D: Dim> World<D> {
@@ -213,6 +216,7 @@ impl<D: Dim> World<D> {
             mirrors_fresh: false,
             pending: None,
             pending_d2: 0.0,
+            wall_sums: vec![],
         }
     }
 
@@ -329,6 +333,8 @@ impl<D: Dim> World<D> {
             kin: &mut self.kin,
             commit: self.pending.take(),
             drift: fuse.then_some((self.dt, self.ref_pos.as_slice())),
+            wall_sums: &mut self.wall_sums,
+            replay: false,
         };
         let (w2, bad, max_d2) = gather(
             &mut self.balls,
@@ -339,6 +345,35 @@ impl<D: Dim> World<D> {
             &mut self.ball_energy,
             mirrors,
         );
+        let limit = self.max_overlap_ratio;
+        let failed = w1.ratio > limit || w2.ratio > limit || (bad.is_some() && kick != 0.0);
+        if fuse && failed {
+            // That gather deferred the end state; write it as an unfused one would have,
+            // so that the error leaves the state `step` would. (Energies are in place.)
+            let replay = Mirrors {
+                xr: &mut self.xr,
+                kin: &mut self.kin,
+                commit: None,
+                drift: None,
+                wall_sums: &mut self.wall_sums,
+                replay: true,
+            };
+            let p = ForceParams {
+                energy: false,
+                ..params
+            };
+            let walls = &self.walls;
+            let e = &mut self.ball_energy;
+            gather(
+                &mut self.balls,
+                &self.contacts,
+                &mut self.wall_contacts,
+                walls,
+                &p,
+                e,
+                replay,
+            );
+        }
         // The copies now hold the next drift (taken up only if this cycle ends without
         // error), or this cycle's state, which a later rebuild or an outside change may
         // make stale.
@@ -600,8 +635,10 @@ impl<D: Dim> World<D> {
     ///
     /// Each cycle's gather also does the next cycle's first half kick and drift (one pass over
     /// the balls instead of two), with the same operations in the same order, so the results
-    /// are those of n calls of [`World::step`], bit for bit. The ball arrays hold each cycle's
-    /// end state when it is checked, so an error leaves them as `step` would.
+    /// are those of n calls of [`World::step`], bit for bit. Inside the chain the ball arrays
+    /// lag behind (the copies carry the state: see `forces::gather`); the last cycle writes
+    /// them whole, and a cycle that fails writes them as an unfused one would before it
+    /// returns, so an error leaves them as `step` would.
     pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
         for s in 0..n {
             self.advance(s + 1 < n)?;

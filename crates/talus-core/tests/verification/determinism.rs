@@ -259,39 +259,68 @@ fn cycle_gives_the_bits_of_repeated_steps() {
 }
 
 /// A run that blows up inside `cycle` stops at the same step, with the same ball arrays, as
-/// one that calls `step`.
+/// one that calls `step`: a stack whose balls overlap each other too far, and balls spread
+/// out that overlap the floor too far (with energy tracking).
 #[test]
 fn cycle_stops_on_a_blow_up_where_step_does() {
-    let make = || {
-        let mut w = World::<D3>::new(ContactTable::uniform(
-            1,
-            ContactModel::linear(1.0e6, 1.0e6, 0.5),
-        ));
-        w.timestep = Timestep::Fixed(2.0e-4);
-        w.gravity = DVec3::new(0.0, 0.0, -9.81);
-        w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
-        for k in 0..40 {
-            let p = DVec3::new(0.0, 0.0, 0.0101 + 0.0201 * k as f64);
-            let i = w.balls.add(p, 0.01, 2500.0, 0) as usize;
-            w.balls.vel[i] = DVec3::new(0.0, 0.0, -2.0);
+    for (spread, with) in [(false, "another ball"), (true, "a wall")] {
+        let make = || {
+            let mut w = World::<D3>::new(ContactTable::uniform(
+                1,
+                ContactModel::linear(1.0e6, 1.0e6, 0.5),
+            ));
+            w.timestep = Timestep::Fixed(2.0e-4);
+            w.gravity = DVec3::new(0.0, 0.0, -9.81);
+            w.track_energy = spread;
+            w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
+            for k in 0..40 {
+                let (p, v) = if spread {
+                    let p = DVec3::new(0.03 * k as f64, 0.0, 0.0101 + 0.0005 * k as f64);
+                    (p, DVec3::new(0.1, 0.0, -1.0 - 0.1 * k as f64))
+                } else {
+                    let p = DVec3::new(0.0, 0.0, 0.0101 + 0.0201 * k as f64);
+                    (p, DVec3::new(0.0, 0.0, -2.0))
+                };
+                let i = w.balls.add(p, 0.01, 2500.0, 0) as usize;
+                w.balls.vel[i] = v;
+            }
+            w
+        };
+        let mut a = make();
+        let ea = a.cycle(100_000).unwrap_err();
+        let mut b = make();
+        let eb = loop {
+            if let Err(e) = b.step() {
+                break e;
+            }
+        };
+        assert_eq!(ea.to_string(), eb.to_string());
+        assert!(ea.to_string().contains(with), "{ea}");
+        assert!(
+            a.steps > 2,
+            "the blow-up should come after a few cycles: {}",
+            a.steps
+        );
+        assert_eq!(full_state(&a), full_state(&b));
+        // The state behind the error is whole (accelerations, summed forces): cycles that go
+        // on from it, past the overlap limit, keep the bits of steps.
+        let (ra, rb) = (a.ratios(), b.ratios());
+        assert_eq!(
+            (ra.mean.to_bits(), ra.max.to_bits()),
+            (rb.mean.to_bits(), rb.max.to_bits())
+        );
+        for w in [&mut a, &mut b] {
+            w.max_overlap_ratio = 10.0;
         }
-        w
-    };
-    let mut a = make();
-    let ea = a.cycle(100_000).unwrap_err();
-    let mut b = make();
-    let eb = loop {
-        if let Err(e) = b.step() {
-            break e;
-        }
-    };
-    assert_eq!(ea.to_string(), eb.to_string());
-    assert!(
-        a.steps > 2,
-        "the blow-up should come after a few cycles: {}",
-        a.steps
-    );
-    assert_eq!(full_state(&a), full_state(&b));
+        let ga = a.cycle(3).map_err(|e| e.to_string());
+        let gb = (0..3).try_for_each(|_| b.step()).map_err(|e| e.to_string());
+        assert_eq!(ga, gb);
+        assert_eq!(
+            full_state(&a),
+            full_state(&b),
+            "cycles after the error ({with})"
+        );
+    }
 }
 
 /// Above 16 × 1024 balls the force blocks grow with the assembly (`detect::force_block`): a
