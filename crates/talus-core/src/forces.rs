@@ -828,10 +828,20 @@ fn damping_sign(f: f64, v: f64) -> f64 {
 }
 
 /// Cundall's local damping of a force component f acting with velocity component v:
-/// f (1 − α sign(f v)).
+/// f (1 − α sign(f v)), given `c` = (1 − α, 1 + α) ([`damping_factors`]). The factor is
+/// picked, not formed: 1 − α·1 is 1 − α, 1 − α·(−1) is 1 + α and 1 − α·0 is 1, each exactly,
+/// so the bits are those of the formula.
 #[inline(always)]
-fn damped(f: f64, v: f64, alpha: f64) -> f64 {
-    f * (1.0 - alpha * damping_sign(f, v))
+fn damped(f: f64, v: f64, c: (f64, f64)) -> f64 {
+    let fv = f * v;
+    let k = if fv > 0.0 { c.0 } else { 1.0 };
+    f * if fv < 0.0 { c.1 } else { k }
+}
+
+/// The two factors of [`damped`] for a coefficient α.
+#[inline(always)]
+fn damping_factors(alpha: f64) -> (f64, f64) {
+    (1.0 - alpha, 1.0 - alpha * -1.0)
 }
 
 /// A gather loop over a range of balls.
@@ -1021,11 +1031,12 @@ fn gather_block<
         let mut fd = f;
         let mut md = m;
         if alpha > 0.0 {
+            let c = damping_factors(alpha);
             for k in 0..D::N {
-                fd.set_comp(k, damped(f.comp(k), v.comp(k), alpha));
+                fd.set_comp(k, damped(f.comp(k), v.comp(k), c));
             }
             for k in 0..<D::Ang as Vector>::DOF {
-                md.set_comp(k, damped(m.comp(k), w.comp(k), alpha));
+                md.set_comp(k, damped(m.comp(k), w.comp(k), c));
             }
         }
         let mut a = fd / mb;
@@ -1216,4 +1227,25 @@ pub(crate) fn gather<D: Dim>(
     balls.ang_acc = ang_acc;
     balls.force_mag = fmag;
     watch
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The picked damping factor gives the bits of f (1 − α sign(f v)) for every sign of f
+    /// and v, zeros of both signs, and a NaN.
+    #[test]
+    fn damped_force_has_the_bits_of_the_formula() {
+        let vals = [-3.7, -1e-300, -0.0, 0.0, 2.5e-7, 1.3e5, f64::NAN];
+        for alpha in [0.0, 0.05, 0.1, 0.3, 0.7, 0.999] {
+            for &f in &vals {
+                for &v in &vals {
+                    let want = f * (1.0 - alpha * damping_sign(f, v));
+                    let got = damped(f, v, damping_factors(alpha));
+                    assert_eq!(got.to_bits(), want.to_bits(), "f {f} v {v} alpha {alpha}");
+                }
+            }
+        }
+    }
 }
