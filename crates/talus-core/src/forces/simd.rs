@@ -294,7 +294,7 @@ unsafe fn one_block<const MAG: bool>(
         s.finish();
         // Phase 2: the law, four contacts at a time. The staged pair indices are this
         // block's, so their histories are read by this task alone.
-        kernel(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
+        kernel::<MAG>(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
         // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
         // pair order after the shares from earlier balls' pairs, as in the scalar
         // loop (which holds it in a register).
@@ -605,13 +605,14 @@ unsafe fn kinematics(kin: &[Kin<D3>], b: [usize; 4]) -> (V3, V3, V) {
     )
 }
 
-/// The staged contacts, four at a time.
+/// The staged contacts, four at a time; `MAG`: also their force magnitudes (for Σ|F|).
 ///
 /// # Safety
 /// AVX2 must be present; `hist` must point to the pair histories, of which the staged pairs
 /// are not written by another task meanwhile.
 #[target_feature(enable = "avx2")]
-unsafe fn kernel(
+#[inline(never)]
+unsafe fn kernel<const MAG: bool>(
     s: &mut Stage,
     xr: &[(DVec3, f64)],
     kin: &[Kin<D3>],
@@ -645,7 +646,7 @@ unsafe fn kernel(
                 std::array::from_fn(|m| lanes([a[m], b[m], c[m], d[m]]))
             }
         };
-        group(s, q, xr, kin, hist, t, &pv, overlap_limit, dt);
+        group::<MAG>(s, q, xr, kin, hist, t, &pv, overlap_limit, dt);
     }
 }
 
@@ -653,7 +654,7 @@ unsafe fn kernel(
 #[inline]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn group(
+unsafe fn group<const MAG: bool>(
     s: &mut Stage,
     q: usize,
     xr: &[(DVec3, f64)],
@@ -822,7 +823,9 @@ unsafe fn group(
     f.store(s, C_F, q);
     ti.store(s, C_TI, q);
     tj.store(s, C_TJ, q);
-    st(s, C_FNORM, q, _mm256_sqrt_pd(f.dot(f)));
+    if MAG {
+        st(s, C_FNORM, q, _mm256_sqrt_pd(f.dot(f)));
+    }
     st(s, C_GAP, q, gap);
     // The overlap watch's test, as the scalar loop's: overlap against the smaller radius.
     let rr = pick(rj, ri, _mm256_cmp_pd::<_CMP_LE_OQ>(ri, rj));
@@ -943,7 +946,7 @@ mod tests {
             }
             s.finish();
             let before = hist.clone();
-            unsafe { kernel(&mut s, &xr, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
+            unsafe { kernel::<true>(&mut s, &xr, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
             let (mut big_twist, mut slid, mut watched) = (0, 0, 0);
             for q in 0..s.len {
                 let (k, i, j) = s.kij(q);
