@@ -710,6 +710,33 @@ mod tests {
         }
     }
 
+    /// The state hash sees the bonds: their state, force and moments.
+    #[test]
+    fn state_hash_sees_bonds() {
+        let mut w = World::<D3>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear_deformability(1e9, 2.0, 0.5),
+        ));
+        w.balls.add(glam::DVec3::ZERO, 0.01, 2000.0, 0);
+        w.balls
+            .add(glam::DVec3::new(0.02, 0.0, 0.0), 0.01, 2000.0, 0);
+        assert_eq!(w.install_bonds(&spec(1e6, 1e6)).unwrap(), 1);
+        let h0 = w.state_hash();
+        let saved = w.bonds.bonds[0];
+        let changes: [fn(&mut Bond<D3>); 4] = [
+            |b| b.fn_ += 1e-9,
+            |b| b.fs.y = 1e-12,
+            |b| b.mb.z = -1e-12,
+            |b| b.state = crate::contact::bond::BROKE_TENSION,
+        ];
+        for change in changes {
+            change(&mut w.bonds.bonds[0]);
+            assert_ne!(w.state_hash(), h0);
+            w.bonds.bonds[0] = saved;
+            assert_eq!(w.state_hash(), h0);
+        }
+    }
+
     /// Two touching balls, both velocity-fixed, pulled apart along `dir` at speed v: each
     /// cycle the bond force grows by k̄_nĀ v Δt exactly; it breaks in tension on the first
     /// cycle at which F̄ ≥ σ̄_c Ā, and after the break no force remains (the balls are apart).

@@ -911,8 +911,9 @@ impl<D: Dim> World<D> {
         }
     }
 
-    /// A 64-bit FNV-1a hash of positions, velocities, spins and contact shear forces: equal
-    /// hashes mean bit-identical states.
+    /// A 64-bit FNV-1a hash of positions, velocities, spins, contact shear forces and bonds
+    /// (state, forces, moments; the number of cracks): equal hashes mean bit-identical
+    /// states.
     pub fn state_hash(&self) -> u64 {
         let mut h: u64 = 0xcbf29ce484222325;
         let mut eat = |x: f64| {
@@ -934,6 +935,23 @@ impl<D: Dim> World<D> {
         for hh in &self.contacts.hist {
             for k in 0..D::N {
                 eat(hh.fs.comp(k));
+            }
+        }
+        // Bonds: state and carried forces and moments (a broken bond or a changed force
+        // changes the hash), and the length of the crack log. (Nothing without bonds, so
+        // that the hash of a bondless state is what it always was.)
+        if !self.bonds.bonds.is_empty() {
+            eat(self.bonds.cracks.len() as f64);
+        }
+        for bd in &self.bonds.bonds {
+            eat(bd.state as f64);
+            eat(bd.fn_);
+            for k in 0..D::N {
+                eat(bd.fs.comp(k));
+            }
+            eat(bd.mt);
+            for k in 0..<D::Ang as Vector>::DOF {
+                eat(bd.mb.comp(k));
             }
         }
         h
