@@ -467,6 +467,7 @@ where
 /// # Safety
 /// Balls base..end must belong to the calling task alone.
 #[inline(always)]
+#[allow(clippy::mut_from_ref)]
 unsafe fn block_sums<'a, D: Dim, const MAG: bool>(
     v: &'a Views<D>,
     base: usize,
@@ -838,10 +839,10 @@ fn damped(f: f64, v: f64, c: (f64, f64)) -> f64 {
     f * if fv < 0.0 { c.1 } else { k }
 }
 
-/// The two factors of [`damped`] for a coefficient α.
+/// The two factors of [`damped`] for a coefficient α (1 − α·(−1) is 1 + α exactly).
 #[inline(always)]
 fn damping_factors(alpha: f64) -> (f64, f64) {
-    (1.0 - alpha, 1.0 - alpha * -1.0)
+    (1.0 - alpha, 1.0 + alpha)
 }
 
 /// A gather loop over a range of balls.
@@ -1071,7 +1072,7 @@ fn gather_block<
         // sum itself, which the exact test then clears).
         let all = x.sum_all() + vn.sum_all() + wn.sum_all();
         if bad.is_none()
-            && !(all - all == 0.0)
+            && !all.is_finite()
             && !(x.is_finite_vec() && vn.is_finite_vec() && wn.is_finite_vec())
         {
             bad = Some(b);
