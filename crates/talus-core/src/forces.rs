@@ -775,15 +775,17 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     /// largest squared displacement from the reference positions (when there is one per ball).
     /// Such a gather defers the ball arrays' end state (see [`gather`]).
     pub drift: Option<(f64, &'a [D::Vector])>,
-    /// Per wall-touching ball (at the index of its first wall entry): the wall force, moment
-    /// and Σ|F| of the last gather with `drift`, which a replay takes instead of evaluating
-    /// the wall contacts (whose histories have advanced) again.
+    /// Per wall-touching ball (at the index of its first wall entry): the wall force and
+    /// moment of the last gather with `drift`, and its Σ|F| once the wall contacts were added
+    /// (the sum as it ran, so that a replay has its bits), which a replay takes instead of
+    /// evaluating the wall contacts (whose histories have advanced) again.
     pub wall_sums: &'a mut Vec<WallSum<D>>,
     /// Redo the last gather, which had `drift`, without it: the error path of a fused cycle.
     pub replay: bool,
 }
 
-/// A ball's summed wall force, moment and Σ|F| (see [`Mirrors::wall_sums`]).
+/// A ball's summed wall force and moment, and its Σ|F| after them (see
+/// [`Mirrors::wall_sums`]).
 pub(crate) type WallSum<D> = (<D as Dim>::Vector, <D as Dim>::Ang, f64);
 
 /// What [`gather_block`] reads and writes: the ball arrays (taken out of `Balls` for the
@@ -978,11 +980,11 @@ fn gather_block<
             let (s, e) = (wstart[o] as usize, wstart[o + 1] as usize);
             if e > s && g.replay {
                 // SAFETY: ball b owns slot s.
-                let (fw, mw, gw) = unsafe { *g.wall_sums.get(s) };
+                let (fw, mw, mag_after) = unsafe { *g.wall_sums.get(s) };
                 f += fw;
                 m += mw;
                 if MAG {
-                    mag += gw;
+                    mag = mag_after;
                 }
             } else if e > s {
                 // SAFETY: ball b owns entries s..e.
@@ -998,16 +1000,14 @@ fn gather_block<
                 let (fw, mw) = ball_wall_contacts(b, &ball, g.walls, ents, p, &mut watch, &mut en);
                 f += fw;
                 m += mw;
-                let mut gw = 0.0;
                 if MAG {
                     for q in ents.iter() {
-                        gw += q.force.norm();
+                        mag += q.force.norm();
                     }
-                    mag += gw;
                 }
                 if DRIFT {
                     // SAFETY: ball b owns slot s.
-                    unsafe { *g.wall_sums.get(s) = (fw, mw, gw) };
+                    unsafe { *g.wall_sums.get(s) = (fw, mw, mag) };
                 }
             }
         }
