@@ -345,35 +345,6 @@ impl<D: Dim> World<D> {
             &mut self.ball_energy,
             mirrors,
         );
-        let limit = self.max_overlap_ratio;
-        let failed = w1.ratio > limit || w2.ratio > limit || (bad.is_some() && kick != 0.0);
-        if fuse && failed {
-            // That gather deferred the end state; write it as an unfused one would have,
-            // so that the error leaves the state `step` would. (Energies are in place.)
-            let replay = Mirrors {
-                xr: &mut self.xr,
-                kin: &mut self.kin,
-                commit: None,
-                drift: None,
-                wall_sums: &mut self.wall_sums,
-                replay: true,
-            };
-            let p = ForceParams {
-                energy: false,
-                ..params
-            };
-            let walls = &self.walls;
-            let e = &mut self.ball_energy;
-            gather(
-                &mut self.balls,
-                &self.contacts,
-                &mut self.wall_contacts,
-                walls,
-                &p,
-                e,
-                replay,
-            );
-        }
         // The copies now hold the next drift (taken up only if this cycle ends without
         // error), or this cycle's state, which a later rebuild or an outside change may
         // make stale.
@@ -404,22 +375,44 @@ impl<D: Dim> World<D> {
             self.energy.boundary += det_sum(be, |e| e[3]);
             self.energy.local_damping += det_sum(be, |e| e[4]);
         }
-        for (w, with) in [(w1, "another ball"), (w2, "a wall")] {
-            if w.ratio > self.max_overlap_ratio {
-                return Err(StepError::Overlap {
-                    ball_id: self.balls.id[w.ball],
-                    with,
-                    ratio: w.ratio,
-                    limit: self.max_overlap_ratio,
-                    step: self.steps,
-                    time: self.time,
-                    dt: self.dt,
-                });
-            }
+        let over = [(w1, "another ball"), (w2, "a wall")]
+            .into_iter()
+            .find(|(w, _)| w.ratio > self.max_overlap_ratio);
+        let not_finite = bad.filter(|_| kick != 0.0);
+        if fuse && (over.is_some() || not_finite.is_some()) {
+            // That gather deferred the end state; write it as an unfused one would have,
+            // so that the error leaves the state `step` would. (Wall reactions and energies
+            // above are already those of the cycle; the replay changes neither.)
+            let replay = Mirrors {
+                xr: &mut self.xr,
+                kin: &mut self.kin,
+                commit: None,
+                drift: None,
+                wall_sums: &mut self.wall_sums,
+                replay: true,
+            };
+            let p = ForceParams {
+                energy: false,
+                ..params
+            };
+            let (walls, e) = (&self.walls, &mut self.ball_energy);
+            let (b, c, wc) = (&mut self.balls, &self.contacts, &mut self.wall_contacts);
+            gather(b, c, wc, walls, &p, e, replay);
         }
-        match bad {
-            Some(i) if kick != 0.0 => Err(self.not_finite(i)),
-            _ => {
+        if let Some((w, with)) = over {
+            return Err(StepError::Overlap {
+                ball_id: self.balls.id[w.ball],
+                with,
+                ratio: w.ratio,
+                limit: self.max_overlap_ratio,
+                step: self.steps,
+                time: self.time,
+                dt: self.dt,
+            });
+        }
+        match not_finite {
+            Some(i) => Err(self.not_finite(i)),
+            None => {
                 if fuse {
                     self.pending = Some(self.dt);
                     self.pending_d2 = max_d2;
