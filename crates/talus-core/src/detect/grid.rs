@@ -12,6 +12,15 @@ fn key(c: [i64; 3]) -> u64 {
     ((c[2] as u64) << (2 * BITS)) | ((c[1] as u64) << BITS) | c[0] as u64
 }
 
+/// ⌊u⌋ for a cell coordinate u ≥ 0 (a centre less the box's lowest corner, over the cell
+/// size), and what `floor` gives for NaN and infinities: truncation is floor there, and
+/// needs no call to the maths library (x86-64's baseline has no rounding instruction).
+#[inline(always)]
+fn cell_index(u: f64) -> i64 {
+    debug_assert!(u >= 0.0 || u.is_nan());
+    u as i64
+}
+
 pub struct BallGrid {
     pub cell: f64,
     origin: [f64; 3],
@@ -93,7 +102,7 @@ impl BallGrid {
         let id = |p: &[f64; 3]| {
             let mut c = [0i64; 3];
             for i in 0..dim {
-                c[i] = (((p[i] - origin[i]) / cell).floor() as i64).clamp(0, n[i] - 1);
+                c[i] = cell_index((p[i] - origin[i]) / cell).clamp(0, n[i] - 1);
             }
             (c[0] + n[0] * (c[1] + n[1] * c[2])) as usize
         };
@@ -119,6 +128,45 @@ impl BallGrid {
             order,
             dense: Some(Dense { n, start }),
         }
+    }
+
+    /// Whether the grid has its dense cell table (see [`BallGrid::forward_ranges`]).
+    pub fn is_dense(&self) -> bool {
+        self.dense.is_some()
+    }
+
+    /// With the dense table: the runs of sorted positions (indices into `order`) that hold
+    /// the balls after the one at sorted position `s` (centre `p`) in the half stencil. Its
+    /// own cell's later balls and the next cell's, the next row's three cells and, in 3D,
+    /// the three rows above: every pair of balls in neighbouring cells is offered once, from
+    /// the earlier of the two in the table. Returns the number of runs written (at most 5).
+    #[inline]
+    pub fn forward_ranges(&self, s: usize, p: [f64; 3], runs: &mut [(u32, u32); 5]) -> usize {
+        let d = self.dense.as_ref().expect("the dense cell table");
+        let [nx, ny, nz] = d.n;
+        // The ball's cell as the counting sort binned it.
+        let mut c = [0i64; 3];
+        for i in 0..self.dim {
+            c[i] = cell_index((p[i] - self.origin[i]) / self.cell).clamp(0, d.n[i] - 1);
+        }
+        let (x0, x1) = ((c[0] - 1).max(0), (c[0] + 1).min(nx - 1));
+        let at = |y: i64, z: i64, x: i64| d.start[(x + nx * (y + ny * z)) as usize];
+        let mut k = 0;
+        runs[k] = (s as u32 + 1, at(c[1], c[2], x1 + 1));
+        k += 1;
+        let mut row = |y: i64, z: i64, k: &mut usize| {
+            if (0..ny).contains(&y) && z < nz {
+                runs[*k] = (at(y, z, x0), at(y, z, x1 + 1));
+                *k += 1;
+            }
+        };
+        row(c[1] + 1, c[2], &mut k);
+        if self.dim == 3 {
+            for y in c[1] - 1..=c[1] + 1 {
+                row(y, c[2] + 1, &mut k);
+            }
+        }
+        k
     }
 
     #[inline]

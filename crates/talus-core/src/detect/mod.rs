@@ -48,14 +48,6 @@ pub struct BallContacts<D: Dim> {
     pub(crate) xstart: Vec<u32>,
 }
 
-/// One range's share of a list rebuild.
-struct Merged<D: Dim> {
-    i: Vec<u32>,
-    j: Vec<u32>,
-    hist: Vec<ContactHistory<D>>,
-    extra: Vec<ContactExtra<D>>,
-}
-
 /// One ball–facet contact candidate.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
@@ -110,7 +102,136 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     }
     let rmax = radius.iter().cloned().fold(0.0, f64::max);
     let p3: Vec<[f64; 3]> = pos.iter().map(|p| p.to3()).collect();
-    let grid = BallGrid::build(&p3, 2.0 * rmax + skin, D::N);
+    // Cells a hair wider than the longest reach, so that rounding in the binning cannot
+    // put two balls within reach two cells apart.
+    let grid = BallGrid::build(&p3, (2.0 * rmax + skin) * (1.0 + 1e-9), D::N);
+    if grid.is_dense() && D::N == 3 {
+        half_stencil_pairs::<3>(&grid, &p3, radius, skin)
+    } else if grid.is_dense() {
+        half_stencil_pairs::<2>(&grid, &p3, radius, skin)
+    } else {
+        full_stencil_pairs::<D>(&grid, pos, &p3, radius, skin)
+    }
+}
+
+/// The pair test, the same bits whichever ball comes first: |d|² < (r_a + r_b + skin)²,
+/// with d's squares summed x, y, z as `norm2` does (a sign does not change a square, and the
+/// sum of the radii commutes).
+#[inline(always)]
+fn within_reach<const DIM: usize>(d: [f64; 3], ra: f64, rb: f64, skin: f64) -> bool {
+    let r = ra + rb + skin;
+    let d2 = if DIM == 3 {
+        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    } else {
+        d[0] * d[0] + d[1] * d[1]
+    };
+    d2 < r * r
+}
+
+/// The search over the dense cell table: each ball tests only the balls after it in the half
+/// stencil ([`BallGrid::forward_ranges`]), reading centres and radii copied in table order
+/// (one contiguous run per row of cells). Pairs come out as found, then are sorted by first
+/// ball with a counting sort and by second ball within each first ball.
+fn half_stencil_pairs<const DIM: usize>(
+    grid: &BallGrid,
+    p3: &[[f64; 3]],
+    radius: &[f64],
+    skin: f64,
+) -> Vec<(u32, u32)> {
+    let n = p3.len();
+    let order = &grid.order;
+    // Centre and radius of each ball in table order, as rows of four.
+    let rows: Vec<[f64; 4]> = order
+        .iter()
+        .map(|&b| {
+            let p = p3[b as usize];
+            [p[0], p[1], p[2], radius[b as usize]]
+        })
+        .collect();
+    const CHUNK: usize = 1024;
+    let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out: Vec<(u32, u32)> = Vec::new();
+            let mut runs = [(0u32, 0u32); 5];
+            let mut len = 0;
+            for s in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let [xs, ys, zs, rs] = rows[s];
+                let a = order[s];
+                let k = grid.forward_ranges(s, [xs, ys, zs], &mut runs);
+                for &(t0, t1) in &runs[..k] {
+                    let (t0, t1) = (t0 as usize, t1 as usize);
+                    if out.len() < len + (t1 - t0) {
+                        out.resize(2 * (len + t1 - t0), (0, 0));
+                    }
+                    let dst = &mut out[len..len + (t1 - t0)];
+                    // Whether a neighbour is within reach is a coin toss in a packing: every
+                    // candidate is written, and only those within reach are counted.
+                    let mut m = 0;
+                    for q in 0..t1 - t0 {
+                        let [xt, yt, zt, rt] = rows[t0 + q];
+                        let b = order[t0 + q];
+                        dst[m] = (a.min(b), a.max(b));
+                        m +=
+                            within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
+                    }
+                    len += m;
+                }
+            }
+            out.truncate(len);
+            out
+        })
+        .collect();
+    // Counting sort by first ball, found order kept within one; then each ball's few
+    // partners sorted.
+    let mut start = vec![0u32; n + 1];
+    for part in &found {
+        for &(i, _) in part {
+            start[i as usize + 1] += 1;
+        }
+    }
+    for b in 0..n {
+        start[b + 1] += start[b];
+    }
+    let total = start[n] as usize;
+    let mut pairs = vec![(0u32, 0u32); total];
+    let mut fill = start.clone();
+    for part in found {
+        for p in part {
+            pairs[fill[p.0 as usize] as usize] = p;
+            fill[p.0 as usize] += 1;
+        }
+    }
+    drop(fill);
+    const SORT_BALLS: usize = 4096;
+    let mut pieces = Vec::with_capacity(n.div_ceil(SORT_BALLS));
+    let mut rest = &mut pairs[..];
+    for b0 in (0..n).step_by(SORT_BALLS) {
+        let b1 = (b0 + SORT_BALLS).min(n);
+        let (piece, tail) = rest.split_at_mut((start[b1] - start[b0]) as usize);
+        pieces.push((b0..b1, piece));
+        rest = tail;
+    }
+    pieces.into_par_iter().for_each(|(balls, piece)| {
+        let base = start[balls.start];
+        for b in balls {
+            let (s, e) = ((start[b] - base) as usize, (start[b + 1] - base) as usize);
+            piece[s..e].sort_unstable_by_key(|p| p.1);
+        }
+    });
+    pairs
+}
+
+/// The search for a grid without its dense table (balls spread over a box of many empty
+/// cells): each ball tests the balls of its 3^dim cells.
+fn full_stencil_pairs<D: Dim>(
+    grid: &BallGrid,
+    pos: &[D::Vector],
+    p3: &[[f64; 3]],
+    radius: &[f64],
+    skin: f64,
+) -> Vec<(u32, u32)> {
+    let n = pos.len();
     const CHUNK: usize = 512;
     let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
@@ -148,59 +269,91 @@ impl<D: Dim> BallContacts<D> {
         self.xslot = Vec::new();
         self.state = Vec::new();
         self.keep_only_history();
-        // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls;
-        // the concatenation in range order is the serial merge's result.
+        // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls,
+        // each range into its own part of the new lists, in range order, which is the serial
+        // merge's result. A first walk counts each range's pairs, so that the parts can be
+        // cut before the second walk writes them (and the new lists are held once).
         const RANGE: usize = 4096;
         let nr = nballs.div_ceil(RANGE).max(1);
-        let old_i = &self.i;
-        let cut = |r: usize| -> (usize, usize) {
-            if r == nr {
-                (pairs.len(), old_i.len())
-            } else {
-                let a = (r * RANGE) as u32;
-                (
-                    pairs.partition_point(|p| p.0 < a),
-                    old_i.partition_point(|&i| i < a),
-                )
-            }
-        };
-        let this = &*self;
-        let parts: Vec<Merged<D>> = (0..nr)
-            .into_par_iter()
+        let cuts: Vec<(usize, usize)> = (0..=nr)
             .map(|r| {
-                let ((n0, o0), (n1, o1)) = (cut(r), cut(r + 1));
-                this.merge(&pairs[n0..n1], o0..o1)
+                if r == nr {
+                    (pairs.len(), self.i.len())
+                } else {
+                    let a = (r * RANGE) as u32;
+                    (
+                        pairs.partition_point(|p| p.0 < a),
+                        self.i.partition_point(|&i| i < a),
+                    )
+                }
             })
             .collect();
-        // The old lists and the candidates are spent: free them before the merged parts are
-        // joined, so that the peak holds two copies of the list, not three.
+        let range = |r: usize| {
+            let ((n0, o0), (n1, o1)) = (cuts[r], cuts[r + 1]);
+            (&pairs[n0..n1], o0..o1)
+        };
+        let this = &*self;
+        let lens: Vec<usize> = (0..nr)
+            .into_par_iter()
+            .map(|r| {
+                let (new, old) = range(r);
+                let mut len = 0;
+                this.merge_walk(new, old, |_, _, _| len += 1);
+                len
+            })
+            .collect();
+        let total: usize = lens.iter().sum();
         let dense = !self.extra.is_empty();
-        drop(pairs);
-        self.i = Vec::new();
-        self.j = Vec::new();
-        self.hist = Vec::new();
-        self.extra = Vec::new();
-        let cap = parts.iter().map(|m| m.i.len()).sum();
-        let mut ni = Vec::with_capacity(cap);
-        let mut nj = Vec::with_capacity(cap);
-        let mut nh = Vec::with_capacity(cap);
-        let mut nx = Vec::with_capacity(if dense { cap } else { 0 });
-        for m in parts {
-            ni.extend(m.i);
-            nj.extend(m.j);
-            nh.extend(m.hist);
-            nx.extend(m.extra);
+        let mut ni = vec![0u32; total];
+        let mut nj = vec![0u32; total];
+        let mut nh = vec![ContactHistory::<D>::default(); total];
+        let mut nx = vec![ContactExtra::<D>::default(); if dense { total } else { 0 }];
+        let mut ns = vec![0u8; total];
+        {
+            let mut parts = Vec::with_capacity(nr);
+            let (mut ri, mut rj, mut rh, mut rs) =
+                (&mut ni[..], &mut nj[..], &mut nh[..], &mut ns[..]);
+            let mut rx = &mut nx[..];
+            for &len in &lens {
+                let (pi, ti) = ri.split_at_mut(len);
+                let (pj, tj) = rj.split_at_mut(len);
+                let (ph, th) = rh.split_at_mut(len);
+                let (ps, ts) = rs.split_at_mut(len);
+                let (px, tx) = rx.split_at_mut(if dense { len } else { 0 });
+                parts.push((pi, pj, ph, ps, px));
+                (ri, rj, rh, rs, rx) = (ti, tj, th, ts, tx);
+            }
+            parts
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(r, (pi, pj, ph, ps, px))| {
+                    let (new, old) = range(r);
+                    let mut w = 0;
+                    this.merge_walk(new, old, |i, j, from| {
+                        pi[w] = i;
+                        pj[w] = j;
+                        if let Some(o) = from {
+                            ph[w] = this.hist[o];
+                            ps[w] = if this.hist[o].is_fresh() {
+                                0
+                            } else {
+                                STATE_HIST
+                            };
+                            if dense {
+                                px[w] = this.extra[o];
+                            }
+                        }
+                        w += 1;
+                    });
+                    debug_assert_eq!(w, pi.len());
+                });
         }
         self.i = ni;
         self.j = nj;
         self.hist = nh;
         self.extra = nx;
-        self.state = self
-            .hist
-            .par_iter()
-            .with_min_len(4096)
-            .map(|h| if h.is_fresh() { 0 } else { STATE_HIST })
-            .collect();
+        self.state = ns;
+        drop(pairs);
         self.build_csr(nballs);
     }
 
@@ -229,58 +382,37 @@ impl<D: Dim> BallContacts<D> {
         self.hist.shrink_to_fit();
     }
 
-    /// Merge new candidate pairs with the old pairs `old` (both sorted, covering the same
-    /// range of first balls): history carried over, old bonded pairs kept.
-    fn merge(&self, pairs: &[(u32, u32)], old: std::ops::Range<usize>) -> Merged<D> {
-        let mut m = Merged {
-            i: Vec::with_capacity(pairs.len()),
-            j: Vec::with_capacity(pairs.len()),
-            hist: Vec::with_capacity(pairs.len()),
-            extra: Vec::with_capacity(if self.extra.is_empty() {
-                0
-            } else {
-                pairs.len()
-            }),
-        };
+    /// Walk new candidate pairs and the old pairs `old` (both sorted, covering the same range
+    /// of first balls) in merged order, calling `emit(i, j, from)` for each pair of the new
+    /// list: every candidate, with `from` the old pair whose history and cold record it
+    /// carries (None: a fresh one), and each old bonded pair that is no longer a candidate.
+    fn merge_walk(
+        &self,
+        pairs: &[(u32, u32)],
+        old: std::ops::Range<usize>,
+        mut emit: impl FnMut(u32, u32, Option<usize>),
+    ) {
         let mut o = old.start;
-        // Without per-pair records the merged list has none either.
-        let dense = !self.extra.is_empty();
-        let keep_old = |m: &mut Merged<D>, o: usize| {
-            if self.hist[o].is_bonded() {
-                m.i.push(self.i[o]);
-                m.j.push(self.j[o]);
-                m.hist.push(self.hist[o]);
-                if dense {
-                    m.extra.push(self.extra[o]);
-                }
-            }
-        };
         for &(i, j) in pairs {
             let key = pair_key(i, j);
             while o < old.end && pair_key(self.i[o], self.j[o]) < key {
-                keep_old(&mut m, o);
+                if self.hist[o].is_bonded() {
+                    emit(self.i[o], self.j[o], Some(o));
+                }
                 o += 1;
             }
-            m.i.push(i);
-            m.j.push(j);
             if o < old.end && pair_key(self.i[o], self.j[o]) == key {
-                m.hist.push(self.hist[o]);
-                if dense {
-                    m.extra.push(self.extra[o]);
-                }
+                emit(i, j, Some(o));
                 o += 1;
             } else {
-                m.hist.push(ContactHistory::default());
-                if dense {
-                    m.extra.push(ContactExtra::default());
-                }
+                emit(i, j, None);
             }
         }
-        while o < old.end {
-            keep_old(&mut m, o);
-            o += 1;
+        for o in o..old.end {
+            if self.hist[o].is_bonded() {
+                emit(self.i[o], self.j[o], Some(o));
+            }
         }
-        m
     }
 
     /// Pair k's cold state (the default while none is stored).
@@ -301,12 +433,16 @@ impl<D: Dim> BallContacts<D> {
         let mut istart = vec![0u32; nballs + 1];
         let mut xstart = vec![0u32; nballs + 1];
         let fb = force_block(nballs);
-        let cross = |i: u32, j: u32| i as usize / fb != j as usize / fb;
+        // Pair (i, j), i < j, reaches into a later block when j lies past the end of i's
+        // block (found without a division per pair: the list is sorted by i).
+        let block_end = |i: u32| ((i as usize / fb + 1) * fb).min(u32::MAX as usize) as u32;
+        let mut end = 0u32;
         for (&i, &j) in self.i.iter().zip(&self.j) {
             istart[i as usize + 1] += 1;
-            if cross(i, j) {
-                xstart[j as usize + 1] += 1;
+            if i >= end {
+                end = block_end(i);
             }
+            xstart[j as usize + 1] += (j >= end) as u32;
         }
         for b in 0..nballs {
             istart[b + 1] += istart[b];
@@ -314,8 +450,12 @@ impl<D: Dim> BallContacts<D> {
         }
         let mut fill = xstart.clone();
         let mut xslot = vec![u32::MAX; self.i.len()];
+        let mut end = 0u32;
         for (k, (&i, &j)) in self.i.iter().zip(&self.j).enumerate() {
-            if cross(i, j) {
+            if i >= end {
+                end = block_end(i);
+            }
+            if j >= end {
                 xslot[k] = fill[j as usize];
                 fill[j as usize] += 1;
             }
@@ -460,27 +600,113 @@ mod tests {
     use crate::math::D3;
     use glam::DVec3;
 
+    /// Every pair within reach, once, sorted, as a brute-force search finds them: 3D and 2D,
+    /// polydisperse, balls in random order (not the grid's), on the dense cell table (its
+    /// half stencil) and on the keyed grid of a sparse box (two far clusters).
     #[test]
     fn pairs_match_brute_force() {
-        let mut g = crate::forces::testkit::Rng(12345);
-        let mut rnd = || g.next();
-        let n = 600;
-        let pos: Vec<DVec3> = (0..n)
-            .map(|_| DVec3::new(rnd(), rnd(), rnd() * 0.5))
-            .collect();
-        let rad: Vec<f64> = (0..n).map(|_| 0.01 + 0.03 * rnd()).collect();
-        let skin = 0.01;
-        let got = find_pairs::<D3>(&pos, &rad, skin);
-        let mut want = vec![];
-        for i in 0..n {
-            for j in i + 1..n {
-                let r = rad[i] + rad[j] + skin;
-                if (pos[j] - pos[i]).length_squared() < r * r {
-                    want.push((i as u32, j as u32));
+        use crate::math::D2;
+        use glam::DVec2;
+        fn brute(p: &[[f64; 3]], rad: &[f64], skin: f64, dim: usize) -> Vec<(u32, u32)> {
+            let mut want = vec![];
+            for i in 0..p.len() {
+                for j in i + 1..p.len() {
+                    let r = rad[i] + rad[j] + skin;
+                    let d: f64 = (0..dim).map(|k| (p[j][k] - p[i][k]).powi(2)).sum();
+                    if d < r * r {
+                        want.push((i as u32, j as u32));
+                    }
                 }
             }
+            want
         }
-        assert_eq!(got, want);
+        let mut g = crate::forces::testkit::Rng(12345);
+        let mut rnd = || g.next();
+        for far in [false, true] {
+            let n = 1500;
+            let mut p: Vec<[f64; 3]> = (0..n)
+                .map(|_| [0.6 * rnd(), 0.6 * rnd(), 0.3 * rnd()])
+                .collect();
+            if far {
+                for q in p.iter_mut().skip(n / 2) {
+                    q[0] += 1000.0;
+                    q[1] -= 500.0;
+                }
+            }
+            let rad: Vec<f64> = (0..n).map(|_| 0.01 + 0.03 * rnd()).collect();
+            let skin = 0.01;
+            for dim in [3, 2] {
+                let p3: Vec<[f64; 3]> = p
+                    .iter()
+                    .map(|q| if dim == 3 { *q } else { [q[0], q[1], 0.0] })
+                    .collect();
+                let grid = BallGrid::build(&p3, 2.0 * 0.04 + skin, dim);
+                assert_eq!(
+                    grid.is_dense(),
+                    !far,
+                    "the layout this case is meant to test"
+                );
+                let got = if dim == 3 {
+                    let pos: Vec<DVec3> = p3.iter().map(|q| DVec3::from_array(*q)).collect();
+                    find_pairs::<D3>(&pos, &rad, skin)
+                } else {
+                    let pos: Vec<DVec2> = p3.iter().map(|q| DVec2::new(q[0], q[1])).collect();
+                    find_pairs::<D2>(&pos, &rad, skin)
+                };
+                let want = brute(&p3, &rad, skin, dim);
+                assert!(want.len() > 2 * n, "{} pairs: too few to test", want.len());
+                assert_eq!(got, want, "dim {dim}, far clusters {far}");
+            }
+        }
+    }
+
+    /// The slots of the pairs that reach into a later force block: exactly those pairs, each
+    /// ball's in pair order, numbered from its `xstart`.
+    #[test]
+    fn cross_block_slots_follow_the_blocks() {
+        let n = 5000u32;
+        let fb = force_block(n as usize) as u32;
+        let mut s = 7u64;
+        let mut rnd = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 33) as u32
+        };
+        let mut pairs: Vec<(u32, u32)> = (0..30_000)
+            .map(|_| {
+                let i = rnd() % (n - 1);
+                (i, (i + 1 + rnd() % 1500).min(n - 1))
+            })
+            .collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut c = BallContacts::<D3>::default();
+        c.rebuild(pairs.clone(), n as usize);
+        let mut next = c.xstart.clone();
+        let mut crossing = 0;
+        for (k, &(i, j)) in pairs.iter().enumerate() {
+            if i / fb != j / fb {
+                assert_eq!(c.xslot[k], next[j as usize], "pair {k}: ({i}, {j})");
+                next[j as usize] += 1;
+                crossing += 1;
+            } else {
+                assert_eq!(
+                    c.xslot[k],
+                    u32::MAX,
+                    "pair {k}: ({i}, {j}) is inside a block"
+                );
+            }
+        }
+        for b in 0..n as usize {
+            assert_eq!(next[b], c.xstart[b + 1], "ball {b}'s slots all used");
+            assert_eq!(
+                c.start[b + 1] - c.start[b],
+                pairs.iter().filter(|p| p.0 == b as u32).count() as u32
+            );
+        }
+        assert!(crossing > 1000 && crossing < pairs.len() - 1000);
+        assert_eq!(c.cross_block_pairs(), crossing);
     }
 
     /// The range-parallel merge carries every surviving pair's history, keeps old bonded
