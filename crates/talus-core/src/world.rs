@@ -256,6 +256,7 @@ impl<D: Dim> World<D> {
         if self.reorder_interval > 0 && self.rebuilds % self.reorder_interval == 0 {
             self.reorder(2.0 * rmax + skin);
         }
+        self.contacts.free_derived();
         let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
         self.contacts.rebuild(pairs, self.balls.len());
         self.attach_registered_joints();

@@ -106,9 +106,9 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     // put two balls within reach two cells apart.
     let grid = BallGrid::build(&p3, (2.0 * rmax + skin) * (1.0 + 1e-9), D::N);
     if grid.is_dense() && D::N == 3 {
-        half_stencil_pairs::<3>(&grid, &p3, radius, skin)
+        half_stencil_pairs::<3>(&grid, p3, radius, skin)
     } else if grid.is_dense() {
-        half_stencil_pairs::<2>(&grid, &p3, radius, skin)
+        half_stencil_pairs::<2>(&grid, p3, radius, skin)
     } else {
         full_stencil_pairs::<D>(&grid, pos, &p3, radius, skin)
     }
@@ -134,7 +134,7 @@ fn within_reach<const DIM: usize>(d: [f64; 3], ra: f64, rb: f64, skin: f64) -> b
 /// ball with a counting sort and by second ball within each first ball.
 fn half_stencil_pairs<const DIM: usize>(
     grid: &BallGrid,
-    p3: &[[f64; 3]],
+    p3: Vec<[f64; 3]>,
     radius: &[f64],
     skin: f64,
 ) -> Vec<(u32, u32)> {
@@ -148,6 +148,8 @@ fn half_stencil_pairs<const DIM: usize>(
             [p[0], p[1], p[2], radius[b as usize]]
         })
         .collect();
+    // Spent: not held through the search and the sort, near a rebuild's memory peak.
+    drop(p3);
     const CHUNK: usize = 1024;
     let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
@@ -263,11 +265,7 @@ impl<D: Dim> BallContacts<D> {
     /// Replace the pair list by `pairs` (sorted), carrying history from the old list; old
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
-        // The slots, their index and the pair states are rebuilt from scratch below: freed
-        // now, they are not held through the merge, where the memory peak of a rebuild is.
-        self.out = Vec::new();
-        self.xslot = Vec::new();
-        self.state = Vec::new();
+        self.free_derived();
         self.keep_only_history();
         // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls,
         // each range into its own part of the new lists, in range order, which is the serial
@@ -355,6 +353,15 @@ impl<D: Dim> BallContacts<D> {
         self.state = ns;
         drop(pairs);
         self.build_csr(nballs);
+    }
+
+    /// Free the slots, their index and the pair states, which a rebuild makes from scratch:
+    /// called before the pair search too, so that neither the search nor the merge (where
+    /// the memory peak of a rebuild is) holds them. Only a rebuild may follow.
+    pub fn free_derived(&mut self) {
+        self.out = Vec::new();
+        self.xslot = Vec::new();
+        self.state = Vec::new();
     }
 
     /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
