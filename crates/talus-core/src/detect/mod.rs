@@ -343,7 +343,7 @@ impl<D: Dim> BallContacts<D> {
                         }
                         w += 1;
                     });
-                    debug_assert_eq!(w, pi.len());
+                    assert_eq!(w, pi.len(), "the two walks of range {r} agree");
                 });
         }
         self.i = ni;
@@ -358,7 +358,7 @@ impl<D: Dim> BallContacts<D> {
     /// Free the slots, their index and the pair states, which a rebuild makes from scratch:
     /// called before the pair search too, so that neither the search nor the merge (where
     /// the memory peak of a rebuild is) holds them. Only a rebuild may follow.
-    pub fn free_derived(&mut self) {
+    pub(crate) fn free_derived(&mut self) {
         self.out = Vec::new();
         self.xslot = Vec::new();
         self.state = Vec::new();
