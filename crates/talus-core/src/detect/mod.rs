@@ -105,16 +105,15 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     // Cells a hair wider than the longest reach, so that rounding in the binning cannot
     // put two balls within reach two cells apart.
     let grid = BallGrid::build(&p3, (2.0 * rmax + skin) * (1.0 + 1e-9), D::N);
-    if grid.is_dense() && D::N == 3 {
-        half_stencil_pairs::<3>(&grid, p3, radius, skin)
-    } else if grid.is_dense() {
-        half_stencil_pairs::<2>(&grid, p3, radius, skin)
-    } else {
-        full_stencil_pairs::<D>(&grid, pos, &p3, radius, skin)
+    match (grid.is_dense(), D::N) {
+        (true, 3) => half_stencil_pairs::<3>(&grid, p3, radius, skin),
+        (true, _) => half_stencil_pairs::<2>(&grid, p3, radius, skin),
+        (false, 3) => full_stencil_pairs::<3>(&grid, &p3, radius, skin),
+        (false, _) => full_stencil_pairs::<2>(&grid, &p3, radius, skin),
     }
 }
 
-/// The pair test, the same bits whichever ball comes first: |d|² < (r_a + r_b + skin)²,
+/// The pair test of both searches, the same bits whichever ball comes first: |d|² < (r_a + r_b + skin)²,
 /// with d's squares summed x, y, z as `norm2` does (a sign does not change a square, and the
 /// sum of the radii commutes).
 #[inline(always)]
@@ -226,14 +225,13 @@ fn half_stencil_pairs<const DIM: usize>(
 
 /// The search for a grid without its dense table (balls spread over a box of many empty
 /// cells): each ball tests the balls of its 3^dim cells.
-fn full_stencil_pairs<D: Dim>(
+fn full_stencil_pairs<const DIM: usize>(
     grid: &BallGrid,
-    pos: &[D::Vector],
     p3: &[[f64; 3]],
     radius: &[f64],
     skin: f64,
 ) -> Vec<(u32, u32)> {
-    let n = pos.len();
+    let n = p3.len();
     const CHUNK: usize = 512;
     let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
@@ -242,12 +240,12 @@ fn full_stencil_pairs<D: Dim>(
             let mut row: Vec<u32> = Vec::with_capacity(32);
             for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
                 row.clear();
-                let (pi, ri) = (pos[i], radius[i]);
+                let ([xi, yi, zi], ri) = (p3[i], radius[i]);
                 grid.for_each_near(p3[i], |j| {
                     let j = j as usize;
                     if j > i {
-                        let r = ri + radius[j] + skin;
-                        if (pos[j] - pi).norm2() < r * r {
+                        let [xj, yj, zj] = p3[j];
+                        if within_reach::<DIM>([xj - xi, yj - yi, zj - zi], ri, radius[j], skin) {
                             row.push(j as u32);
                         }
                     }
