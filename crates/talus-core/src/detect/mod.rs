@@ -113,9 +113,9 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     }
 }
 
-/// The pair test of both searches, the same bits whichever ball comes first: |d|² < (r_a + r_b + skin)²,
-/// with d's squares summed x, y, z as `norm2` does (a sign does not change a square, and the
-/// sum of the radii commutes).
+/// The pair test of both searches, the same bits whichever ball comes first:
+/// |d|² < (r_a + r_b + skin)², with d's squares summed x, y, z as `norm2` does (a sign does
+/// not change a square, and the sum of the radii commutes).
 #[inline(always)]
 fn within_reach<const DIM: usize>(d: [f64; 3], ra: f64, rb: f64, skin: f64) -> bool {
     let r = ra + rb + skin;
