@@ -15,6 +15,8 @@ use crate::walls::Wall;
 use linear::{linear_force, LinearTable};
 use rayon::prelude::*;
 
+#[cfg(target_arch = "x86_64")]
+mod gather3;
 mod linear;
 #[cfg(target_arch = "x86_64")]
 mod simd;
@@ -49,6 +51,28 @@ fn worse(a: OverlapWatch, b: OverlapWatch) -> OverlapWatch {
     }
 }
 
+/// A magnitude, 2¹⁰⁰, far above any physical force, position or velocity, below which the
+/// gather's results are sure to be finite. A fused gather may leave the ball arrays behind
+/// ([`Mirrors::defer`]) only when it cannot end in error, which holds when
+/// - each touching pair's force (|fx| + |fy| + |fz|), each wall sum (force and moment), each
+///   applied force, gravity, and each component of the positions and velocities that the
+///   last gather drifted to lie within it;
+/// - each radius lies within it, each mass and inertia within [2⁻¹⁰⁰, 2¹⁰⁰], each local
+///   damping coefficient within 2¹⁰, and Δt within it.
+///
+/// Then a pair's torques stay below 2²⁰⁴ (their lever arms are no longer than the distance
+/// of the centres), a ball's sums below 2²⁴⁰ (fewer than 2³² terms), its accelerations below
+/// 2³⁵⁰ and its new velocities and position below 2⁶⁰⁰: finite, with no overflow.
+pub(crate) const BOUND: f64 = f64::from_bits((1023 + 100) << 52);
+
+/// 1 / [`BOUND`].
+pub(crate) const TINY: f64 = f64::from_bits((1023 - 100) << 52);
+
+/// Whether every lane of `x` lies within [`BOUND`] (false for a NaN).
+pub(crate) fn within_bound<V: Vector>(x: V) -> bool {
+    (0..V::DOF).all(|k| x.comp(k).abs() <= BOUND)
+}
+
 pub(crate) struct ForceParams<'a, D: Dim> {
     pub models: &'a ContactTable,
     pub gravity: D::Vector,
@@ -61,6 +85,9 @@ pub(crate) struct ForceParams<'a, D: Dim> {
     /// Half step of the second kick that the gather applies after the accelerations [s]
     /// (0: none).
     pub kick: f64,
+    /// Run the plain gather loop, never its form for spheres in AVX2 registers (which gives
+    /// the same bits: see `World::composed_law_only`).
+    pub plain_gather: bool,
 }
 
 /// What the pair loop knows of one touching (or evaluated) pair before the law runs.
@@ -123,6 +150,8 @@ impl<D: Dim> Default for Kin<D> {
 ///
 /// With `general` false, a model table that is linear throughout, no bonds and no energy
 /// tracking run the specialised linear law ([`linear`]), which gives the same bits faster.
+/// The third result tells whether every share is known to lie within [`BOUND`] (only the
+/// kernel for spheres measures them; false elsewhere).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn pair_pass<D: Dim>(
     balls: &mut Balls<D>,
@@ -134,7 +163,7 @@ pub(crate) fn pair_pass<D: Dim>(
     kin: &mut Vec<Kin<D>>,
     mirrors_fresh: bool,
     general: bool,
-) -> (OverlapWatch, Vec<BreakEvent<D>>) {
+) -> (OverlapWatch, Vec<BreakEvent<D>>, bool) {
     // Centre and radius side by side: the far-pair test then reads one cache line per ball.
     // The drift pass writes these copies; they are made here only when it did not.
     let fresh = mirrors_fresh && xr.len() == balls.len() && kin.len() == balls.len();
@@ -199,7 +228,7 @@ pub(crate) fn pair_pass<D: Dim>(
             if let Some(st) = simd::SimdTable::new(t) {
                 // SAFETY: D is D3 (checked above), so the views have D3's types.
                 let v3 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D3>) };
-                let w = if p.magnitudes {
+                let (w, bounded) = if p.magnitudes {
                     simd::block_pass::<true>(v3, &st, dt)
                 } else {
                     simd::block_pass::<false>(v3, &st, dt)
@@ -207,7 +236,7 @@ pub(crate) fn pair_pass<D: Dim>(
                 balls.force = force;
                 balls.moment = moment;
                 balls.force_mag = fmag;
-                return (w, Vec::new());
+                return (w, Vec::new(), bounded);
             }
         }
     }
@@ -234,7 +263,8 @@ pub(crate) fn pair_pass<D: Dim>(
     balls.force = force;
     balls.moment = moment;
     balls.force_mag = fmag;
-    r
+    // The scalar loops do not measure their shares.
+    (r.0, r.1, false)
 }
 
 /// The contact law as the pair loop calls it: force on j and internal moment on j for one
@@ -782,6 +812,12 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     pub wall_sums: &'a mut Vec<WallSum<D>>,
     /// Redo the last gather, which had `drift`, without it: the error path of a fused cycle.
     pub replay: bool,
+    /// With `commit` and `drift`, on the gather for spheres ([`sphere_gather`]): the ball
+    /// arrays do not take the held drift's positions and half-step velocities either (only
+    /// its displacement), as no error can follow this gather (see [`BOUND`]) and nothing else
+    /// reads them before the chain's last gather or a list rebuild writes them from the copies.
+    /// Three streams fewer to write.
+    pub defer: bool,
 }
 
 /// A ball's summed wall force and moment, and its Σ|F| after them (see
@@ -820,6 +856,8 @@ struct GatherViews<'a, D: Dim> {
     drift: (f64, &'a [D::Vector]),
     /// As [`Mirrors::replay`].
     replay: bool,
+    /// As [`Mirrors::defer`].
+    defer: bool,
 }
 
 /// sign(f v) for local damping, 0 where f v = 0. (Formed without a branch: the sign of f v
@@ -851,14 +889,46 @@ fn damping_factors(alpha: f64) -> (f64, f64) {
 ///
 /// # Safety
 /// An AVX2 loop ([`gather_avx2`]) may be called only where the processor has AVX2.
-type GatherLoop<D> =
-    unsafe fn(&GatherViews<'_, D>, std::ops::Range<usize>) -> (OverlapWatch, Option<usize>, f64);
+type GatherLoop<D> = unsafe fn(&GatherViews<'_, D>, std::ops::Range<usize>) -> Gathered;
+
+/// What a gather loop reports: the worst wall overlap, the first ball that is not finite, the
+/// largest squared displacement of the next drift, and whether that drift and the balls'
+/// constant numbers are known to lie within [`BOUND`] (only the gather for spheres measures
+/// them; false elsewhere).
+type Gathered = (OverlapWatch, Option<usize>, f64, bool);
+
+/// Whether [`gather`] runs the loop for spheres in AVX2 registers ([`gather3`]), which takes
+/// the wall contacts from [`wall_pass`].
+pub(crate) fn sphere_gather<D: Dim>(p: &ForceParams<D>) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !p.energy
+            && !p.plain_gather
+            && std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
+            && is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = p;
+        false
+    }
+}
 
 /// The gather loop for the mirrors' switches, compiled for AVX2 where the processor has it.
 fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
     commit: bool,
     drift: bool,
+    spheres: bool,
 ) -> GatherLoop<D> {
+    #[cfg(target_arch = "x86_64")]
+    if spheres {
+        return match (commit, drift) {
+            (false, false) => gather_spheres::<D, MAG, false, false>,
+            (false, true) => gather_spheres::<D, MAG, false, true>,
+            (true, false) => gather_spheres::<D, MAG, true, false>,
+            (true, true) => gather_spheres::<D, MAG, true, true>,
+        };
+    }
     #[cfg(target_arch = "x86_64")]
     if is_x86_feature_detected!("avx2") {
         return match (commit, drift) {
@@ -876,6 +946,20 @@ fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
     }
 }
 
+/// [`gather3::gather_block`], the gather for spheres in AVX2 registers.
+///
+/// # Safety
+/// D must be [`crate::math::D3`] and the processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+unsafe fn gather_spheres<D: Dim, const M: bool, const C: bool, const R: bool>(
+    g: &GatherViews<'_, D>,
+    range: std::ops::Range<usize>,
+) -> Gathered {
+    // SAFETY: D is D3 (the caller's condition), so the views have D3's types.
+    let g3 = &*(g as *const GatherViews<'_, D> as *const GatherViews<'_, crate::math::D3>);
+    gather3::gather_block::<M, C, R>(g3, range)
+}
+
 /// [`gather_block`] as compiled for any x86-64 (or other) processor.
 ///
 /// # Safety
@@ -883,8 +967,9 @@ fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
 unsafe fn gather_plain<D: Dim, const E: bool, const M: bool, const C: bool, const R: bool>(
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
-) -> (OverlapWatch, Option<usize>, f64) {
-    gather_block::<D, E, M, C, R>(g, range)
+) -> Gathered {
+    let (w, bad, d2) = gather_block::<D, E, M, C, R>(g, range);
+    (w, bad, d2, false)
 }
 
 /// [`gather_block`] compiled with AVX2's three-operand instructions and wider registers: the
@@ -898,8 +983,53 @@ unsafe fn gather_plain<D: Dim, const E: bool, const M: bool, const C: bool, cons
 unsafe fn gather_avx2<D: Dim, const E: bool, const M: bool, const C: bool, const R: bool>(
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
-) -> (OverlapWatch, Option<usize>, f64) {
-    gather_block::<D, E, M, C, R>(g, range)
+) -> Gathered {
+    let (w, bad, d2) = gather_block::<D, E, M, C, R>(g, range);
+    (w, bad, d2, false)
+}
+
+/// The arrays a gather loop reads per ball, cut to its range, so that their bound checks
+/// fold into the loop's.
+struct BlockArrays<'a, D: Dim> {
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    material: &'a [u16],
+    applied: &'a [D::Vector],
+    damp: &'a [f64],
+    fixity: &'a [u8],
+    /// Per ball and one past the last: the first of its shares from earlier blocks.
+    xstart: &'a [u32],
+    /// Per ball and one past the last: its first wall entry (empty without wall contacts).
+    wstart: &'a [u32],
+    /// The reference positions of the next drift (empty without `drift` or without them).
+    refp: &'a [D::Vector],
+}
+
+impl<'a, D: Dim> BlockArrays<'a, D> {
+    fn of(g: &GatherViews<'a, D>, range: std::ops::Range<usize>, drift: bool) -> Self {
+        let (b, n, end) = (g.balls, g.n, range.end);
+        BlockArrays {
+            radius: &b.radius[range.clone()],
+            mass: &b.mass[range.clone()],
+            inertia: &b.inertia[range.clone()],
+            material: &b.material[range.clone()],
+            applied: &b.applied_force[range.clone()],
+            damp: &b.damp[range.clone()],
+            fixity: &b.fixity[range.clone()],
+            xstart: &g.contacts.xstart[range.start..end + 1],
+            wstart: if g.wstart.len() == n + 1 {
+                &g.wstart[range.start..end + 1]
+            } else {
+                &[]
+            },
+            refp: if drift && g.drift.1.len() == n {
+                &g.drift.1[range]
+            } else {
+                &[]
+            },
+        }
+    }
 }
 
 /// The gather of balls `range` (see [`gather`]); `ENERGY`, `MAG`: as the force parameters'
@@ -915,32 +1045,25 @@ fn gather_block<
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
 ) -> (OverlapWatch, Option<usize>, f64) {
-    let (p, bref, c, n) = (g.p, g.balls, g.contacts, g.n);
+    let (p, c, n) = (g.p, g.contacts, g.n);
     let have_walls = g.wstart.len() == n + 1;
     let have_ref = g.drift.1.len() == n;
     let mut watch = OverlapWatch::default();
     let mut bad = None;
     let mut max_d2 = 0.0f64;
-    // The constant arrays cut to the range, so that their bound checks fold into the loop's.
     let (lo, len) = (range.start, range.len());
-    let radius = &bref.radius[range.clone()];
-    let mass = &bref.mass[range.clone()];
-    let inertia = &bref.inertia[range.clone()];
-    let material = &bref.material[range.clone()];
-    let applied = &bref.applied_force[range.clone()];
-    let damp = &bref.damp[range.clone()];
-    let fixity = &bref.fixity[range.clone()];
-    let xstart = &c.xstart[lo..range.end + 1];
-    let wstart = if have_walls {
-        &g.wstart[lo..range.end + 1]
-    } else {
-        &[]
-    };
-    let refp = if DRIFT && have_ref {
-        &g.drift.1[range.clone()]
-    } else {
-        &[]
-    };
+    let BlockArrays {
+        radius,
+        mass,
+        inertia,
+        material,
+        applied,
+        damp,
+        fixity,
+        xstart,
+        wstart,
+        refp,
+    } = BlockArrays::of(g, range, DRIFT);
     for o in 0..len {
         let b = lo + o;
         // SAFETY (all accesses through the views): index b belongs to this task.
@@ -1122,6 +1245,93 @@ fn gather_block<
     (watch, bad, max_d2)
 }
 
+/// The wall contacts of every ball that has some, for the gather for spheres
+/// ([`sphere_gather`]), which takes their sums from `wall_sums` (at each ball's first wall
+/// entry). Each ball's contacts are evaluated as the plain gather does them, from the force
+/// pass's copies (which hold the ball's state of this cycle when this runs, after the pair
+/// pass). Done before the gather so that the gather knows beforehand whether a wall overlap
+/// ends the cycle. Returns the worst wall overlap and whether every wall sum lies within
+/// [`BOUND`]. (The Σ|F| of a sum is left at 0: the gather for spheres adds the entries'
+/// magnitudes itself.)
+pub(crate) fn wall_pass<D: Dim>(
+    wc: &mut WallContacts<D>,
+    walls: &[Wall<D>],
+    p: &ForceParams<D>,
+    xr: &[(D::Vector, f64)],
+    kin: &[Kin<D>],
+    wall_sums: &mut Vec<WallSum<D>>,
+) -> (OverlapWatch, bool) {
+    let n = xr.len();
+    wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
+    if wc.start.len() != n + 1 || wc.entries.is_empty() {
+        return (OverlapWatch::default(), true);
+    }
+    assert!(kin.len() == n && wc.start[n] as usize == wc.entries.len());
+    let (start, ents, sums) = (
+        &wc.start,
+        SharedMut::new(&mut wc.entries),
+        SharedMut::new(wall_sums.as_mut_slice()),
+    );
+    const BLOCK: usize = 512;
+    (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|blk| {
+            let mut watch = OverlapWatch::default();
+            let mut bounded = true;
+            let lo = blk * BLOCK;
+            let hi = (lo + BLOCK).min(n);
+            // Most balls touch no wall: runs of eight such balls are passed over at once.
+            let st = &start[lo..=hi];
+            let mut o = 0;
+            while o < hi - lo {
+                if o + 8 <= hi - lo && st[o] == st[o + 8] {
+                    o += 8;
+                    continue;
+                }
+                let (b, s, e) = (lo + o, st[o] as usize, st[o + 1] as usize);
+                o += 1;
+                if e == s {
+                    continue;
+                }
+                let (x, r) = xr[b];
+                let k = &kin[b];
+                let ball = BallNow {
+                    x,
+                    r,
+                    m: k.mass,
+                    v: k.vel,
+                    w: k.spin,
+                    mat: k.material as u16,
+                };
+                // SAFETY: ball b's entries s..e and its sum slot s belong to this task.
+                let (fw, mw) =
+                    unsafe { one_ball_walls(b, &ball, walls, ents.range(s, e), p, &mut watch) };
+                bounded &= within_bound(fw) && within_bound(mw);
+                // SAFETY: as above.
+                unsafe { *sums.get(s) = (fw, mw, 0.0) };
+            }
+            (watch, bounded)
+        })
+        .reduce(
+            || (OverlapWatch::default(), true),
+            |(wa, ba), (wb, bb)| (worse(wa, wb), ba && bb),
+        )
+}
+
+/// One ball's wall contacts for [`wall_pass`], kept out of its scan.
+#[inline(never)]
+fn one_ball_walls<D: Dim>(
+    b: usize,
+    ball: &BallNow<D>,
+    walls: &[Wall<D>],
+    ents: &mut [WallContact<D>],
+    p: &ForceParams<D>,
+    watch: &mut OverlapWatch,
+) -> (D::Vector, D::Ang) {
+    let mut en = [0.0; 4];
+    ball_wall_contacts(b, ball, walls, ents, p, watch, &mut en)
+}
+
 /// Gather: per ball, in a fixed order, sum pair outputs and wall contacts, add body forces and
 /// apply local damping, giving the damped accelerations; then, with `p.kick` > 0, the second
 /// half kick v += a·kick (fused here to spare a pass over the balls), and, as `mirrors` ask,
@@ -1139,6 +1349,11 @@ fn gather_block<
 /// (`mirrors.replay`, without the drift) writes the end state that an unfused gather would
 /// have: everything it reads is still in place, but for the wall contacts, whose sums it
 /// takes from `mirrors.wall_sums`.
+///
+/// For spheres without energy tracking ([`sphere_gather`]) the loop holds each 3-vector in
+/// one AVX2 register ([`gather3`]), takes the wall contacts from [`wall_pass`] (run before
+/// it), and, where no error can follow ([`Mirrors::defer`]), leaves the positions and
+/// velocities of the ball arrays to the chain's end.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gather<D: Dim>(
     balls: &mut Balls<D>,
@@ -1148,7 +1363,7 @@ pub(crate) fn gather<D: Dim>(
     p: &ForceParams<D>,
     ball_energy: &mut Vec<[f64; 5]>,
     mirrors: Mirrors<'_, D>,
-) -> (OverlapWatch, Option<usize>, f64) {
+) -> Gathered {
     let n = balls.len();
     let Mirrors {
         xr,
@@ -1157,10 +1372,15 @@ pub(crate) fn gather<D: Dim>(
         drift,
         wall_sums,
         replay,
+        defer,
     } = mirrors;
     let fused = commit.is_some() || drift.is_some();
+    let spheres = sphere_gather(p);
     assert!(!fused || (xr.len() == n && kin.len() == n));
     assert!(!replay || (!fused && wall_sums.len() == wc.entries.len()));
+    // The loop for spheres takes its wall sums from `wall_pass`, and only it defers.
+    assert!(!spheres || wall_sums.len() == wc.entries.len());
+    assert!(!defer || (spheres && commit.is_some() && drift.is_some()));
     if drift.is_some() {
         wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
     }
@@ -1200,14 +1420,15 @@ pub(crate) fn gather<D: Dim>(
         commit: commit.unwrap_or(0.0),
         drift: drift.unwrap_or((0.0, &[])),
         replay,
+        defer,
     };
     // Each combination of switches gets its own loop, without per-ball tests of them.
     let (c, d) = (commit.is_some(), drift.is_some());
     let run = match (p.energy, p.magnitudes) {
-        (false, false) => gather_loop::<D, false, false>(c, d),
-        (false, true) => gather_loop::<D, false, true>(c, d),
-        (true, false) => gather_loop::<D, true, false>(c, d),
-        (true, true) => gather_loop::<D, true, true>(c, d),
+        (false, false) => gather_loop::<D, false, false>(c, d, spheres),
+        (false, true) => gather_loop::<D, false, true>(c, d, spheres),
+        (true, false) => gather_loop::<D, true, false>(c, d, spheres),
+        (true, true) => gather_loop::<D, true, true>(c, d, spheres),
     };
     const BLOCK: usize = 512;
     let watch = (0..n.div_ceil(BLOCK))
@@ -1215,8 +1436,8 @@ pub(crate) fn gather<D: Dim>(
         // SAFETY: `gather_loop` picks an AVX2 loop only where the processor has AVX2.
         .map(|blk| unsafe { run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)) })
         .reduce(
-            || (OverlapWatch::default(), None, 0.0),
-            |(wa, ba, da), (wb, bb, db)| (worse(wa, wb), ba.or(bb), da.max(db)),
+            || (OverlapWatch::default(), None, 0.0, true),
+            |(wa, ba, da, ka), (wb, bb, db, kb)| (worse(wa, wb), ba.or(bb), da.max(db), ka && kb),
         );
     balls.pos = pos;
     balls.disp = disp;

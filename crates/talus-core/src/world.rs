@@ -15,7 +15,10 @@ use crate::balls::Balls;
 use crate::contact::law::{tangent_stiffness, ContactHistory};
 use crate::contact::{ContactTable, DashpotCoefficients};
 use crate::detect::{find_pairs, BallContacts, WallContacts};
-use crate::forces::{gather, pair_pass, ForceParams, Mirrors};
+use crate::forces::{
+    gather, pair_pass, sphere_gather, wall_pass, within_bound, ForceParams, Mirrors, OverlapWatch,
+    BOUND, TINY,
+};
 use crate::math::{det_sum, Dim, Vector};
 use crate::walls::Wall;
 use rayon::prelude::*;
@@ -139,8 +142,9 @@ pub struct World<D: Dim> {
     /// Accumulate the force magnitudes that the unbalanced-force ratios need (a square
     /// root per contact); `solve` switches it on for its own cycles.
     pub track_ratios: bool,
-    /// Always run the composed contact law, never its specialised linear form (which gives
-    /// the same bits; this switch exists to check that).
+    /// Always run the composed contact law and the plain gather loop, never their
+    /// specialised forms (the linear law, the gather for spheres in AVX2 registers), which
+    /// give the same bits; this switch exists to check that.
     #[serde(skip)]
     pub composed_law_only: bool,
     pub energy: EnergyLedger,
@@ -178,6 +182,14 @@ pub struct World<D: Dim> {
     /// The largest squared displacement from the reference positions of that drift.
     #[serde(skip)]
     pending_d2: f64,
+    /// Whether that drift and the balls' constant numbers lie within `forces::BOUND` (as
+    /// the gather that did it measured).
+    #[serde(skip)]
+    pending_bounded: bool,
+    /// Whether the balls' constant numbers lie within `forces::BOUND`'s limits, as measured
+    /// when the running chain of fused cycles began (nothing changes them inside one).
+    #[serde(skip)]
+    constants_bounded: bool,
     /// The wall sums of the last fused gather, for its replay on error.
     #[serde(skip)]
     wall_sums: Vec<crate::forces::WallSum<D>>,
@@ -216,6 +228,8 @@ impl<D: Dim> World<D> {
             mirrors_fresh: false,
             pending: None,
             pending_d2: 0.0,
+            pending_bounded: false,
+            constants_bounded: false,
             wall_sums: vec![],
         }
     }
@@ -313,8 +327,9 @@ impl<D: Dim> World<D> {
             magnitudes: self.track_ratios,
             overlap_limit: self.max_overlap_ratio,
             kick,
+            plain_gather: self.composed_law_only,
         };
-        let (w1, breaks) = pair_pass(
+        let (w1, breaks, shares_bounded) = pair_pass(
             &mut self.balls,
             &mut self.contacts,
             &mut self.bonds.bonds,
@@ -329,15 +344,40 @@ impl<D: Dim> World<D> {
             self.bonds.record(&breaks, self.time);
         }
         let t1 = Instant::now();
+        let limit = self.max_overlap_ratio;
+        let spheres = sphere_gather(&params);
+        let (w_walls, walls_bounded) = if spheres {
+            let (wc, walls) = (&mut self.wall_contacts, &self.walls);
+            wall_pass(wc, walls, &params, &self.xr, &self.kin, &mut self.wall_sums)
+        } else {
+            (OverlapWatch::default(), false)
+        };
+        let commit = self.pending.take();
+        // A fused gather that cannot end in error need not leave the ball arrays as an error
+        // would want them (`Mirrors::defer`): no overlap past the limit so far, and every
+        // number it adds within `BOUND` (this cycle's shares and wall sums, and the drift and
+        // the constant numbers that the last gather measured).
+        let defer = fuse
+            && commit.is_some()
+            && spheres
+            && std::mem::take(&mut self.pending_bounded)
+            && shares_bounded
+            && walls_bounded
+            && w1.ratio <= limit
+            && w_walls.ratio <= limit
+            && self.constants_bounded
+            && within_bound(self.gravity)
+            && (0.0..=BOUND).contains(&self.dt);
         let mirrors = Mirrors {
             xr: &mut self.xr,
             kin: &mut self.kin,
-            commit: self.pending.take(),
+            commit,
             drift: fuse.then_some((self.dt, self.ref_pos.as_slice())),
             wall_sums: &mut self.wall_sums,
             replay: false,
+            defer,
         };
-        let (w2, bad, max_d2) = gather(
+        let (w2, bad, max_d2, drift_bounded) = gather(
             &mut self.balls,
             &self.contacts,
             &mut self.wall_contacts,
@@ -346,6 +386,8 @@ impl<D: Dim> World<D> {
             &mut self.ball_energy,
             mirrors,
         );
+        // The gather for spheres took its wall contacts from the wall pass.
+        let w2 = if spheres { w_walls } else { w2 };
         // The copies now hold the next drift (taken up only if this cycle ends without
         // error), or this cycle's state, which a later rebuild or an outside change may
         // make stale.
@@ -381,6 +423,7 @@ impl<D: Dim> World<D> {
             .find(|(w, _)| w.ratio > self.max_overlap_ratio);
         let not_finite = bad.filter(|_| kick != 0.0);
         if fuse && (over.is_some() || not_finite.is_some()) {
+            debug_assert!(!defer, "a deferring gather ended in error");
             // That gather deferred the end state; write it as an unfused one would have,
             // so that the error leaves the state `step` would. (Wall reactions and energies
             // above are already those of the cycle; the replay changes neither.)
@@ -391,6 +434,7 @@ impl<D: Dim> World<D> {
                 drift: None,
                 wall_sums: &mut self.wall_sums,
                 replay: true,
+                defer: false,
             };
             let p = ForceParams {
                 energy: false,
@@ -417,6 +461,7 @@ impl<D: Dim> World<D> {
                 if fuse {
                     self.pending = Some(self.dt);
                     self.pending_d2 = max_d2;
+                    self.pending_bounded = drift_bounded;
                     self.mirrors_fresh = true;
                 }
                 Ok(())
@@ -634,6 +679,7 @@ impl<D: Dim> World<D> {
     /// them whole, and a cycle that fails writes them as an unfused one would before it
     /// returns, so an error leaves them as `step` would.
     pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
+        self.constants_bounded = self.measure_constants();
         for s in 0..n {
             self.advance(s + 1 < n)?;
         }
@@ -647,6 +693,7 @@ impl<D: Dim> World<D> {
     /// at is known before its gather (`time + dt`, the very addition the cycle makes), so the
     /// gather knows whether another cycle follows.
     pub fn cycle_until(&mut self, n: u64, stop: impl Fn(f64) -> bool) -> Result<u64, StepError> {
+        self.constants_bounded = self.measure_constants();
         let mut done = 0;
         while done < n.max(1) {
             let last = done + 1 >= n || !self.primed || stop(self.time + self.dt);
@@ -658,6 +705,18 @@ impl<D: Dim> World<D> {
         }
         debug_assert!(self.pending.is_none());
         Ok(done)
+    }
+
+    /// Whether every radius, applied force, mass, inertia and local damping coefficient lies
+    /// within the limits that let a fused gather promise finite results (`forces::BOUND`).
+    fn measure_constants(&self) -> bool {
+        let b = &self.balls;
+        let within = |x: &f64| (TINY..=BOUND).contains(x);
+        b.radius.iter().all(|r| *r <= BOUND)
+            && b.mass.iter().all(within)
+            && b.inertia.iter().all(within)
+            && b.damp.iter().all(|a| a.abs() <= 1024.0)
+            && b.applied_force.iter().all(|f| within_bound(*f))
     }
 
     /// Set the local damping coefficient α of every ball (any time).

@@ -247,8 +247,13 @@ impl Stage {
 }
 
 /// The pair loop of [`super::block_pass`] for the specialised linear law in 3D with the
-/// kernel. Same results, bit for bit.
-pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64) -> OverlapWatch {
+/// kernel. Same results, bit for bit. Also returns whether the force of every touching pair
+/// lies within [`super::BOUND`].
+pub(crate) fn block_pass<const MAG: bool>(
+    v: &Views<D3>,
+    t: &SimdTable,
+    dt: f64,
+) -> (OverlapWatch, bool) {
     let nb = v.xr.len();
     let block = force_block(nb);
     (0..nb.div_ceil(block))
@@ -262,10 +267,15 @@ pub(crate) fn block_pass<const MAG: bool>(v: &Views<D3>, t: &SimdTable, dt: f64)
                 unsafe { one_block::<MAG>(s, v, t, dt, base, end) }
             })
         })
-        .reduce(OverlapWatch::default, worse)
+        .reduce(
+            || (OverlapWatch::default(), true),
+            |(wa, ba), (wb, bb)| (worse(wa, wb), ba && bb),
+        )
 }
 
-/// Force block base..end through the three phases (all compiled for AVX2).
+/// Force block base..end through the three phases (all compiled for AVX2); returns the
+/// block's overlap watch and whether the force of each of its touching pairs lies within
+/// [`super::BOUND`].
 ///
 /// # Safety
 /// AVX2 must be present; balls base..end and their pairs must belong to the calling task.
@@ -278,10 +288,11 @@ unsafe fn one_block<const MAG: bool>(
     dt: f64,
     base: usize,
     end: usize,
-) -> OverlapWatch {
+) -> (OverlapWatch, bool) {
     let (xr, kin, start) = (v.xr, v.kin, v.start);
     let (fb, mb, gb) = block_sums::<D3, MAG>(v, base, end);
     let mut watch = OverlapWatch::default();
+    let mut bounded = true;
     // The block's balls a few dozen at a time, each run through the three phases
     // while its staged contacts are in cache. Pair order is kept: the runs follow
     // each other, and so do the pairs within one.
@@ -294,7 +305,7 @@ unsafe fn one_block<const MAG: bool>(
         s.finish();
         // Phase 2: the law, four contacts at a time. The staged pair indices are this
         // block's, so their histories are read by this task alone.
-        kernel::<MAG>(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
+        bounded &= kernel::<MAG>(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
         // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
         // pair order after the shares from earlier balls' pairs, as in the scalar
         // loop (which holds it in a register).
@@ -318,7 +329,7 @@ unsafe fn one_block<const MAG: bool>(
             }
         }
     }
-    watch
+    (watch, bounded)
 }
 
 /// Phase 1 over pairs k0..k1: the touching pairs appended to the stage in pair order, and
@@ -620,7 +631,8 @@ unsafe fn kernel<const MAG: bool>(
     t: &SimdTable,
     overlap_limit: f64,
     dt: f64,
-) {
+) -> bool {
+    let mut large = _mm256_setzero_pd();
     let uniform = if t.n == 1 {
         let p = t.params[0];
         Some([
@@ -646,11 +658,17 @@ unsafe fn kernel<const MAG: bool>(
                 std::array::from_fn(|m| lanes([a[m], b[m], c[m], d[m]]))
             }
         };
-        group::<MAG>(s, q, xr, kin, hist, t, &pv, overlap_limit, dt);
+        large = _mm256_or_pd(
+            large,
+            group::<MAG>(s, q, xr, kin, hist, t, &pv, overlap_limit, dt),
+        );
     }
+    _mm256_movemask_pd(large) == 0
 }
 
-/// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers.
+/// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers. Returns the
+/// lanes whose shares (force, both torques) are not all within [`super::BOUND`], NaN
+/// included.
 #[inline]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
@@ -664,7 +682,7 @@ unsafe fn group<const MAG: bool>(
     pv: &[V; 5],
     overlap_limit: f64,
     dt: f64,
-) {
+) -> V {
     let lanes_of = |v: &[u32]| -> [u32; 4] { v[q..q + 4].try_into().unwrap() };
     let (ui, uj) = (lanes_of(&s.i), lanes_of(&s.j));
     let wide = |u: [u32; 4]| u.map(|x| x as usize);
@@ -843,6 +861,11 @@ unsafe fn group<const MAG: bool>(
         let sl = ((slid >> l) & 1) as u8 * SLIDING;
         (*hist.add(bk[l])).flags = ACTIVE | sl | (old_flags[l] & BONDED);
     }
+    // |fx| + |fy| + |fz|: a NaN or an infinity carries over. (The torques are the force
+    // times lever arms no longer than the distance of the centres, so bounded with it.)
+    let a = |x: V| _mm256_andnot_pd(splat(-0.0), x);
+    let size = add(add(a(f.x), a(f.y)), a(f.z));
+    _mm256_cmp_pd::<_CMP_NLE_UQ>(size, splat(super::BOUND))
 }
 
 #[cfg(test)]

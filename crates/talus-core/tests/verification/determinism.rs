@@ -258,12 +258,32 @@ fn cycle_gives_the_bits_of_repeated_steps() {
     }
 }
 
+/// Two runs of a world that blows up, one through `cycle`, one through `step`, each to its
+/// error, which must read the same; returns both worlds and the error.
+fn fail_both(make: impl Fn() -> World<D3>) -> (World<D3>, World<D3>, StepError) {
+    let mut a = make();
+    let ea = a.cycle(100_000).unwrap_err();
+    let mut b = make();
+    let eb = loop {
+        if let Err(e) = b.step() {
+            break e;
+        }
+    };
+    assert_eq!(ea.to_string(), eb.to_string());
+    (a, b, ea)
+}
+
 /// A run that blows up inside `cycle` stops at the same step, with the same ball arrays, as
 /// one that calls `step`: a stack whose balls overlap each other too far, and balls spread
-/// out that overlap the floor too far (with energy tracking).
+/// out that overlap the floor too far (with energy tracking and without it: the plain gather
+/// and the one for spheres, whose wall contacts are evaluated before it).
 #[test]
 fn cycle_stops_on_a_blow_up_where_step_does() {
-    for (spread, with) in [(false, "another ball"), (true, "a wall")] {
+    for (spread, with, energy) in [
+        (false, "another ball", false),
+        (true, "a wall", true),
+        (true, "a wall", false),
+    ] {
         let make = || {
             let mut w = World::<D3>::new(ContactTable::uniform(
                 1,
@@ -271,7 +291,7 @@ fn cycle_stops_on_a_blow_up_where_step_does() {
             ));
             w.timestep = Timestep::Fixed(2.0e-4);
             w.gravity = DVec3::new(0.0, 0.0, -9.81);
-            w.track_energy = spread;
+            w.track_energy = energy;
             w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
             for k in 0..40 {
                 let (p, v) = if spread {
@@ -286,15 +306,7 @@ fn cycle_stops_on_a_blow_up_where_step_does() {
             }
             w
         };
-        let mut a = make();
-        let ea = a.cycle(100_000).unwrap_err();
-        let mut b = make();
-        let eb = loop {
-            if let Err(e) = b.step() {
-                break e;
-            }
-        };
-        assert_eq!(ea.to_string(), eb.to_string());
+        let (mut a, mut b, ea) = fail_both(make);
         assert!(ea.to_string().contains(with), "{ea}");
         assert!(
             a.steps > 2,
@@ -370,4 +382,87 @@ fn cycle_until_stops_where_a_step_loop_would() {
         }
     }
     assert!(a.steps > 60, "the chunks must have run: {}", a.steps);
+}
+
+/// The gather for spheres in AVX2 registers gives the plain gather's bits: balls fixed in
+/// some degrees of freedom (translational and rotational), applied forces, local damping,
+/// plane and mesh walls, force magnitudes for the unbalanced-force ratios, and fused chains
+/// that meet single steps. (`composed_law_only` runs the plain loop; on a processor without
+/// AVX2 both runs take it, and the test checks nothing new.)
+#[test]
+fn sphere_gather_gives_the_plain_gathers_bits() {
+    let make = |plain: bool| {
+        let mut w = scene();
+        w.composed_law_only = plain;
+        w.track_ratios = true;
+        for i in (0..w.balls.len()).step_by(7) {
+            // Never z, so that no fixed ball falls through the floor at its initial speed,
+            // and at rest across, so that none runs into a side wall.
+            w.balls.fixity[i] = (i % 64) as u8 & !0b100;
+            w.balls.vel[i] = DVec3::new(0.0, 0.0, w.balls.vel[i].z);
+        }
+        for i in (3..w.balls.len()).step_by(11) {
+            w.balls.applied_force[i] = DVec3::new(0.01, -0.02, 0.005 * (i % 3) as f64);
+        }
+        w
+    };
+    let (mut a, mut b) = (make(false), make(true));
+    for n in [1, 40, 3, 400, 1000] {
+        a.cycle(n).unwrap();
+        b.cycle(n).unwrap();
+        a.step().unwrap();
+        b.step().unwrap();
+        assert_eq!(full_state(&a), full_state(&b), "after {} steps", a.steps);
+        let (ra, rb) = (a.ratios(), b.ratios());
+        assert_eq!(
+            (ra.mean.to_bits(), ra.max.to_bits()),
+            (rb.mean.to_bits(), rb.max.to_bits())
+        );
+    }
+    let fixed = (0..a.balls.len())
+        .filter(|&i| a.balls.fixity[i] != 0)
+        .count();
+    let touching = (a.ball_contacts().hist.iter())
+        .filter(|h| h.is_active())
+        .count();
+    assert!(
+        fixed > 50 && touching > 100,
+        "{fixed} fixed, {touching} touching"
+    );
+}
+
+/// A state that overflows inside `cycle`, where the fused gathers leave the ball arrays
+/// behind while their numbers stay within bounds, stops at the same step and with the same
+/// ball arrays as `step` does. Stiff springs (linear, so that the kernel for spheres runs) and
+/// light balls, so that the first touching cycle's forces overflow the accelerations: a pair
+/// that meets, and balls that meet the floor.
+#[test]
+fn cycle_stops_on_an_overflow_where_step_does() {
+    for floor in [false, true] {
+        let make = || {
+            let model = ContactModel::linear(1.0e296, 1.0e296, 0.5);
+            let mut w = World::<D3>::new(ContactTable::uniform(1, model));
+            w.timestep = Timestep::Fixed(1.0e-5);
+            w.max_overlap_ratio = f64::MAX;
+            w.gravity = DVec3::new(0.0, 0.0, -9.81);
+            w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
+            // Free flight for about a hundred cycles (the gathers defer), then contact.
+            for k in 0..40 {
+                let x = 0.03 * k as f64;
+                let (z0, z1) = if floor { (0.0105, 0.5) } else { (0.02, 0.0405) };
+                w.balls.add(DVec3::new(x, 0.0, z0), 0.01, 1.0e-14, 0);
+                let i = w.balls.add(DVec3::new(x, 0.0, z1), 0.01, 1.0e-14, 0) as usize;
+                w.balls.vel[i - usize::from(floor)] = DVec3::new(0.0, 0.0, -0.5);
+            }
+            w
+        };
+        let (a, b, ea) = fail_both(make);
+        assert!(matches!(ea, StepError::NotFinite { .. }), "{ea}");
+        assert!(
+            a.steps > 50,
+            "the overflow should come after many cycles: {}",
+            a.steps
+        );
+        assert_eq!(full_state(&a), full_state(&b), "floor: {floor}");
+    }
 }

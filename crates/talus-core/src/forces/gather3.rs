@@ -1,0 +1,271 @@
+//! The gather ([`super::gather_block`]) for spheres, with each ball's 3-vectors held in one
+//! AVX2 register (lanes x, y, z; the fourth lane is never stored where it would be read).
+//! The scalar loop, compiled for AVX2, spends most of its instructions moving components in
+//! and out of registers and on the stack; here one instruction does what three did.
+//!
+//! Every component sees the scalar loop's IEEE operations in its order (AVX2's add, sub,
+//! mul, div and sqrt round as their scalar forms, nothing is fused, and the horizontal sums
+//! of a norm add x, y and z left to right, as glam's dot does), so the bits are the scalar
+//! loop's (unit test below; the whole-run determinism and golden-hash tests run it too).
+//! Energy tracking keeps the scalar loop.
+
+use super::{BlockArrays, GatherViews, Gathered, Kin, OverlapWatch, BOUND};
+use crate::math::{Vector, D3};
+use glam::DVec3;
+use std::arch::x86_64::*;
+
+type V = __m256d;
+
+/// Lanes x, y and z of a 4-lane masked load or store.
+#[inline(always)]
+unsafe fn xyz() -> __m256i {
+    _mm256_setr_epi64x(-1, -1, -1, 0)
+}
+
+/// A 3-vector from its 24 bytes (the fourth lane zero).
+#[inline(always)]
+unsafe fn load3(p: *const DVec3) -> V {
+    _mm256_maskload_pd(p as *const f64, xyz())
+}
+
+/// A 3-vector to its 24 bytes.
+#[inline(always)]
+unsafe fn store3(p: *mut DVec3, v: V) {
+    _mm256_maskstore_pd(p as *mut f64, xyz(), v)
+}
+
+#[inline(always)]
+unsafe fn from_dvec3(v: DVec3) -> V {
+    _mm256_setr_pd(v.x, v.y, v.z, 0.0)
+}
+
+/// (x·x + y·y) + z·z of lanes x, y, z, as glam's dot.
+#[inline(always)]
+unsafe fn norm2(v: V) -> f64 {
+    let s = _mm256_mul_pd(v, v);
+    let lo = _mm256_castpd256_pd128(s);
+    let xy = _mm_add_sd(lo, _mm_unpackhi_pd(lo, lo));
+    _mm_cvtsd_f64(_mm_add_sd(xy, _mm256_extractf128_pd::<1>(s)))
+}
+
+/// Cundall's local damping of each lane of f acting with velocity v, as
+/// [`super::damped`]: f · (1 + α) where f v < 0, f · (1 − α) where f v > 0, f · 1 elsewhere
+/// (`c0`, `c1`: the lanes of 1 − α and 1 + α).
+#[inline(always)]
+unsafe fn damped(f: V, v: V, c0: V, c1: V) -> V {
+    let fv = _mm256_mul_pd(f, v);
+    let zero = _mm256_setzero_pd();
+    let k = _mm256_blendv_pd(
+        _mm256_set1_pd(1.0),
+        c0,
+        _mm256_cmp_pd::<_CMP_GT_OQ>(fv, zero),
+    );
+    let k = _mm256_blendv_pd(k, c1, _mm256_cmp_pd::<_CMP_LT_OQ>(fv, zero));
+    _mm256_mul_pd(f, k)
+}
+
+/// For each 3-bit fixity mask, the lanes to keep (all bits set) and to zero.
+const FREE: [[i64; 4]; 8] = {
+    let mut t = [[0i64; 4]; 8];
+    let mut m = 0;
+    while m < 8 {
+        let mut l = 0;
+        while l < 3 {
+            if m & (1 << l) == 0 {
+                t[m][l] = -1;
+            }
+            l += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+/// v with the lanes whose bit is set in `fix` (three bits) zeroed.
+#[inline(always)]
+unsafe fn unfixed(v: V, fix: u8) -> V {
+    let keep = _mm256_loadu_si256(FREE[(fix & 7) as usize].as_ptr() as *const __m256i);
+    _mm256_and_pd(v, _mm256_castsi256_pd(keep))
+}
+
+/// Whether lanes x, y and z are all finite (x − x is 0 exactly then, NaN otherwise).
+#[inline(always)]
+unsafe fn finite3(a: V, b: V, c: V) -> bool {
+    let t = _mm256_add_pd(
+        _mm256_add_pd(_mm256_sub_pd(a, a), _mm256_sub_pd(b, b)),
+        _mm256_sub_pd(c, c),
+    );
+    _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_UNORD_Q>(t, t)) & 0b111 == 0
+}
+
+/// The gather of balls `range`, as [`super::gather_block`] without energy tracking.
+///
+/// # Safety
+/// AVX2 must be present; the views' own conditions (index b belongs to this task).
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRIFT: bool>(
+    g: &GatherViews<'_, D3>,
+    range: std::ops::Range<usize>,
+) -> Gathered {
+    let (p, c, n) = (g.p, g.contacts, g.n);
+    let have_walls = g.wstart.len() == n + 1;
+    let have_ref = g.drift.1.len() == n;
+    // The wall overlaps are `wall_pass`'s.
+    let watch = OverlapWatch::default();
+    let mut bad = None;
+    let mut max_d2 = 0.0f64;
+    let mut large_lanes = 0;
+    let bound = _mm256_set1_pd(BOUND);
+    let (lo, len) = (range.start, range.len());
+    let BlockArrays {
+        radius,
+        mass,
+        inertia,
+        material,
+        applied,
+        damp,
+        fixity,
+        xstart,
+        wstart,
+        refp,
+    } = BlockArrays::of(g, range, DRIFT);
+    let out = c.out.as_slice();
+    assert!(xstart[len] as usize <= out.len());
+    let gravity = from_dvec3(p.gravity);
+    let kick = _mm256_set1_pd(p.kick);
+    let commit = _mm256_set1_pd(g.commit);
+    let (dt, h) = (_mm256_set1_pd(g.drift.0), _mm256_set1_pd(0.5 * g.drift.0));
+    for o in 0..len {
+        let b = lo + o;
+        // SAFETY (all accesses through the views): index b belongs to this task.
+        // As the scalar loop: with `COMMIT`, the ball arrays take the drift the copies hold.
+        let (x, v, w, r, mb, rest) = if COMMIT {
+            let xr = _mm256_loadu_pd(g.xr.get(b) as *const _ as *const f64);
+            let kp = g.kin.get(b) as *const Kin<D3> as *const f64;
+            let (k0, k1) = (_mm256_load_pd(kp), _mm256_load_pd(kp.add(4)));
+            // k0 = (vx, vy, vz, wx), k1 = (wy, wz, mass, material word).
+            let v = _mm256_blend_pd::<0b1000>(k0, _mm256_setzero_pd());
+            let w = _mm256_blend_pd::<0b1000>(
+                _mm256_permute4x64_pd::<0b11_01_00_11>(_mm256_blend_pd::<0b1000>(k1, k0)),
+                _mm256_setzero_pd(),
+            );
+            let d = g.disp.get(b) as *mut DVec3;
+            store3(d, _mm256_add_pd(load3(d), _mm256_mul_pd(v, commit)));
+            if !(DRIFT && g.defer) {
+                store3(g.pos.get(b), xr);
+            }
+            if DRIFT && !g.defer {
+                store3(g.vel.get(b), v);
+                store3(g.spin.get(b), w);
+            }
+            let x = _mm256_blend_pd::<0b1000>(xr, _mm256_setzero_pd());
+            let r = g.xr.get(b).1;
+            (x, v, w, r, g.kin.get(b).mass, k1)
+        } else {
+            let x = load3(g.pos.get(b));
+            let v = load3(g.vel.get(b));
+            let w = load3(g.spin.get(b));
+            let rest = _mm256_setr_pd(0.0, 0.0, mass[o], f64::from_bits(material[o] as u64));
+            (x, v, w, radius[o], mass[o], rest)
+        };
+        let mut f = load3(g.force.get(b));
+        let mut m = load3(g.moment.get(b));
+        let mut mag = if MAG { *g.mag.get(b) } else { 0.0 };
+        // Shares from pairs whose first ball lies in an earlier block, in pair order.
+        for q in xstart[o] as usize..xstart[o + 1] as usize {
+            // SAFETY: q < xstart[len] <= out.len() (asserted above; xstart rises).
+            let s = out.get_unchecked(q);
+            let sf = load3(&s.f);
+            f = _mm256_add_pd(f, sf);
+            m = _mm256_add_pd(m, load3(&s.tj));
+            if MAG {
+                mag += norm2(sf).sqrt();
+            }
+        }
+        if have_walls {
+            // The wall sums of `wall_pass`, then the entries' magnitudes, as the plain loop
+            // adds them.
+            let (s, e) = (wstart[o] as usize, wstart[o + 1] as usize);
+            if e > s {
+                let (fw, mw, _) = *g.wall_sums.get(s);
+                f = _mm256_add_pd(f, from_dvec3(fw));
+                m = _mm256_add_pd(m, from_dvec3(mw));
+                if MAG {
+                    for q in g.walls_of.range(s, e).iter() {
+                        mag += q.force.norm();
+                    }
+                }
+            }
+        }
+        let fg = _mm256_add_pd(
+            _mm256_mul_pd(gravity, _mm256_set1_pd(mb)),
+            load3(&applied[o]),
+        );
+        f = _mm256_add_pd(f, fg);
+        if MAG {
+            mag += norm2(fg).sqrt();
+        }
+        if !DRIFT {
+            store3(g.force.get(b), f);
+            store3(g.moment.get(b), m);
+            if MAG {
+                *g.mag.get(b) = mag;
+            }
+        }
+        // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
+        let alpha = damp[o];
+        let fix = fixity[o];
+        let (mut fd, mut md) = (f, m);
+        if alpha > 0.0 {
+            let (c0, c1) = (_mm256_set1_pd(1.0 - alpha), _mm256_set1_pd(1.0 + alpha));
+            fd = damped(f, v, c0, c1);
+            md = damped(m, w, c0, c1);
+        }
+        let mut a = _mm256_div_pd(fd, _mm256_set1_pd(mb));
+        let mut aw = _mm256_div_pd(md, _mm256_set1_pd(inertia[o]));
+        if fix != 0 {
+            a = unfixed(a, fix);
+            aw = unfixed(aw, fix >> 3);
+        }
+        let (vn, wn) = if p.kick != 0.0 {
+            (
+                _mm256_add_pd(v, _mm256_mul_pd(a, kick)),
+                _mm256_add_pd(w, _mm256_mul_pd(aw, kick)),
+            )
+        } else {
+            (v, w)
+        };
+        if !DRIFT {
+            store3(g.acc.get(b), a);
+            store3(g.ang_acc.get(b), aw);
+            store3(g.vel.get(b), vn);
+            store3(g.spin.get(b), wn);
+        }
+        if bad.is_none() && !finite3(x, vn, wn) {
+            bad = Some(b);
+        }
+        if DRIFT {
+            // The next cycle's first half kick and drift, into the copies only.
+            let vh = _mm256_add_pd(vn, _mm256_mul_pd(a, h));
+            let wh = _mm256_add_pd(wn, _mm256_mul_pd(aw, h));
+            let xn = _mm256_add_pd(x, _mm256_mul_pd(vh, dt));
+            let xr = _mm256_blend_pd::<0b1000>(xn, _mm256_set1_pd(r));
+            _mm256_storeu_pd(g.xr.get(b) as *mut _ as *mut f64, xr);
+            // The record: (vh, wh.x), then (wh.y, wh.z, mass, material word).
+            let k0 = _mm256_blend_pd::<0b1000>(vh, _mm256_permute4x64_pd::<0>(wh));
+            let k1 = _mm256_blend_pd::<0b1100>(_mm256_permute4x64_pd::<0b11_11_10_01>(wh), rest);
+            let kp = g.kin.get(b) as *mut Kin<D3> as *mut f64;
+            _mm256_store_pd(kp, k0);
+            _mm256_store_pd(kp.add(4), k1);
+            if have_ref {
+                max_d2 = max_d2.max(norm2(_mm256_sub_pd(xn, load3(&refp[o]))));
+            }
+            // What the next gather's promise needs of this ball (see `BOUND`). (A sum, not a
+            // maximum, so that a NaN carries over.)
+            let abs = |x: V| _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
+            let large = _mm256_add_pd(_mm256_add_pd(abs(xn), abs(vh)), abs(wh));
+            large_lanes |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(large, bound));
+        }
+    }
+    (watch, bad, max_d2, large_lanes & 0b111 == 0)
+}
