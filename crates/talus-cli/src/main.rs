@@ -68,14 +68,48 @@ fn main() {
         Command::Scenario(a) => cmd_scenario::run(a).map(exit_with),
     };
     if let Err(e) = r {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", message(&e));
         std::process::exit(1);
     }
+}
+
+/// The error and its causes joined by ": ", leaving out a cause that the message so far
+/// already ends with (a reader's error that names the operating system's in its own text).
+fn message(e: &anyhow::Error) -> String {
+    let mut m = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if m.is_empty() {
+            m = c;
+        } else if !m.ends_with(&c) {
+            m = format!("{m}: {c}");
+        }
+    }
+    m
 }
 
 /// Exits with a non-zero code (e.g. 130 after Ctrl-C); returns for 0.
 fn exit_with(code: i32) {
     if code != 0 {
         std::process::exit(code);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::message;
+
+    #[test]
+    fn an_error_names_each_cause_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = anyhow::Error::new(talus_io::ReadError::Io {
+            path: "a.xyz".into(),
+            source: io,
+        })
+        .context("benchmark input");
+        assert_eq!(
+            message(&e),
+            "benchmark input: a.xyz: cannot read: no such file"
+        );
     }
 }
