@@ -1052,18 +1052,7 @@ fn gather_block<
     let mut bad = None;
     let mut max_d2 = 0.0f64;
     let (lo, len) = (range.start, range.len());
-    let BlockArrays {
-        radius,
-        mass,
-        inertia,
-        material,
-        applied,
-        damp,
-        fixity,
-        xstart,
-        wstart,
-        refp,
-    } = BlockArrays::of(g, range, DRIFT);
+    let ba = BlockArrays::of(g, range, DRIFT);
     for o in 0..len {
         let b = lo + o;
         // SAFETY (all accesses through the views): index b belongs to this task.
@@ -1085,13 +1074,13 @@ fn gather_block<
             }
         } else {
             let (x, v, w) = unsafe { (*g.pos.get(b), *g.vel.get(b), *g.spin.get(b)) };
-            (x, v, w, radius[o], mass[o], material[o])
+            (x, v, w, ba.radius[o], ba.mass[o], ba.material[o])
         };
         // SAFETY: as above.
         let (mut f, mut m) = unsafe { (*g.force.get(b), *g.moment.get(b)) };
         let mut mag = if MAG { unsafe { *g.mag.get(b) } } else { 0.0 };
         // Shares from pairs whose first ball lies in an earlier block, in pair order.
-        for s in &c.out[xstart[o] as usize..xstart[o + 1] as usize] {
+        for s in &c.out[ba.xstart[o] as usize..ba.xstart[o + 1] as usize] {
             f += s.f;
             m += s.tj;
             if MAG {
@@ -1100,7 +1089,7 @@ fn gather_block<
         }
         let mut en = [0.0f64; 4];
         if have_walls {
-            let (s, e) = (wstart[o] as usize, wstart[o + 1] as usize);
+            let (s, e) = (ba.wstart[o] as usize, ba.wstart[o + 1] as usize);
             if e > s && g.replay {
                 // SAFETY: ball b owns slot s.
                 let (fw, mw, mag_after) = unsafe { *g.wall_sums.get(s) };
@@ -1134,7 +1123,7 @@ fn gather_block<
                 }
             }
         }
-        let fg = p.gravity * mb + applied[o];
+        let fg = p.gravity * mb + ba.applied[o];
         f += fg;
         if MAG {
             mag += fg.norm();
@@ -1150,8 +1139,8 @@ fn gather_block<
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = damp[o];
-        let fix = fixity[o];
+        let alpha = ba.damp[o];
+        let fix = ba.fixity[o];
         let mut fd = f;
         let mut md = m;
         if alpha > 0.0 {
@@ -1164,7 +1153,7 @@ fn gather_block<
             }
         }
         let mut a = fd / mb;
-        let mut aw = md / inertia[o];
+        let mut aw = md / ba.inertia[o];
         if fix != 0 {
             for k in 0..D::N {
                 if fix & (1 << k) != 0 {
@@ -1215,7 +1204,7 @@ fn gather_block<
                 *g.kin.get(b) = Kin::new(vh, wh, mb, mat);
             }
             if have_ref {
-                max_d2 = max_d2.max((xn - refp[o]).norm2());
+                max_d2 = max_d2.max((xn - ba.refp[o]).norm2());
             }
         }
         if ENERGY {

@@ -117,20 +117,9 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     let mut large_lanes = 0;
     let bound = _mm256_set1_pd(BOUND);
     let (lo, len) = (range.start, range.len());
-    let BlockArrays {
-        radius,
-        mass,
-        inertia,
-        material,
-        applied,
-        damp,
-        fixity,
-        xstart,
-        wstart,
-        refp,
-    } = BlockArrays::of(g, range, DRIFT);
+    let ba = BlockArrays::of(g, range, DRIFT);
     let out = c.out.as_slice();
-    assert!(xstart[len] as usize <= out.len());
+    assert!(ba.xstart[len] as usize <= out.len());
     let gravity = from_dvec3(p.gravity);
     let kick = _mm256_set1_pd(p.kick);
     let commit = _mm256_set1_pd(g.commit);
@@ -165,15 +154,15 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             let x = load3(g.pos.get(b));
             let v = load3(g.vel.get(b));
             let w = load3(g.spin.get(b));
-            let rest = _mm256_setr_pd(0.0, 0.0, mass[o], f64::from_bits(material[o] as u64));
-            (x, v, w, radius[o], mass[o], rest)
+            let rest = _mm256_setr_pd(0.0, 0.0, ba.mass[o], f64::from_bits(ba.material[o] as u64));
+            (x, v, w, ba.radius[o], ba.mass[o], rest)
         };
         let mut f = load3(g.force.get(b));
         let mut m = load3(g.moment.get(b));
         let mut mag = if MAG { *g.mag.get(b) } else { 0.0 };
         // Shares from pairs whose first ball lies in an earlier block, in pair order.
-        for q in xstart[o] as usize..xstart[o + 1] as usize {
-            // SAFETY: q < xstart[len] <= out.len() (asserted above; xstart rises).
+        for q in ba.xstart[o] as usize..ba.xstart[o + 1] as usize {
+            // SAFETY: q < ba.xstart[len] <= out.len() (asserted above; xstart rises).
             let s = out.get_unchecked(q);
             let sf = load3(&s.f);
             f = _mm256_add_pd(f, sf);
@@ -185,7 +174,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         if have_walls {
             // The wall sums of `wall_pass`, then the entries' magnitudes, as the plain loop
             // adds them.
-            let (s, e) = (wstart[o] as usize, wstart[o + 1] as usize);
+            let (s, e) = (ba.wstart[o] as usize, ba.wstart[o + 1] as usize);
             if e > s {
                 let (fw, mw, _) = *g.wall_sums.get(s);
                 f = _mm256_add_pd(f, from_dvec3(fw));
@@ -199,7 +188,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         }
         let fg = _mm256_add_pd(
             _mm256_mul_pd(gravity, _mm256_set1_pd(mb)),
-            load3(&applied[o]),
+            load3(&ba.applied[o]),
         );
         f = _mm256_add_pd(f, fg);
         if MAG {
@@ -213,8 +202,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = damp[o];
-        let fix = fixity[o];
+        let alpha = ba.damp[o];
+        let fix = ba.fixity[o];
         let (mut fd, mut md) = (f, m);
         if alpha > 0.0 {
             let (c0, c1) = (_mm256_set1_pd(1.0 - alpha), _mm256_set1_pd(1.0 + alpha));
@@ -222,7 +211,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             md = damped(m, w, c0, c1);
         }
         let mut a = _mm256_div_pd(fd, _mm256_set1_pd(mb));
-        let mut aw = _mm256_div_pd(md, _mm256_set1_pd(inertia[o]));
+        let mut aw = _mm256_div_pd(md, _mm256_set1_pd(ba.inertia[o]));
         if fix != 0 {
             a = unfixed(a, fix);
             aw = unfixed(aw, fix >> 3);
@@ -258,7 +247,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             _mm256_store_pd(kp, k0);
             _mm256_store_pd(kp.add(4), k1);
             if have_ref {
-                max_d2 = max_d2.max(norm2(_mm256_sub_pd(xn, load3(&refp[o]))));
+                max_d2 = max_d2.max(norm2(_mm256_sub_pd(xn, load3(&ba.refp[o]))));
             }
             // What the next gather's promise needs of this ball (see `BOUND`). (A sum, not a
             // maximum, so that a NaN carries over.)
