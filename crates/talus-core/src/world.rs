@@ -190,7 +190,8 @@ pub struct World<D: Dim> {
     /// when the running chain of fused cycles began (nothing changes them inside one).
     #[serde(skip)]
     constants_bounded: bool,
-    /// The wall sums of the last fused gather, for its replay on error.
+    /// Per wall-touching ball: its wall sums of this cycle, from the wall pass (for the gather
+    /// for spheres) or from the last fused plain gather (for its replay on error).
     #[serde(skip)]
     wall_sums: Vec<crate::forces::WallSum<D>>,
 }
@@ -679,7 +680,9 @@ impl<D: Dim> World<D> {
     /// them whole, and a cycle that fails writes them as an unfused one would before it
     /// returns, so an error leaves them as `step` would.
     pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
-        self.constants_bounded = self.measure_constants();
+        // Only a chain of three or more cycles has gathers that can defer: those that both
+        // take over a drift and do the next (see `compute_forces`).
+        self.constants_bounded = n > 2 && self.measure_constants();
         for s in 0..n {
             self.advance(s + 1 < n)?;
         }
@@ -693,7 +696,7 @@ impl<D: Dim> World<D> {
     /// at is known before its gather (`time + dt`, the very addition the cycle makes), so the
     /// gather knows whether another cycle follows.
     pub fn cycle_until(&mut self, n: u64, stop: impl Fn(f64) -> bool) -> Result<u64, StepError> {
-        self.constants_bounded = self.measure_constants();
+        self.constants_bounded = n > 2 && self.measure_constants();
         let mut done = 0;
         while done < n.max(1) {
             let last = done + 1 >= n || !self.primed || stop(self.time + self.dt);
