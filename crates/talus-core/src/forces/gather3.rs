@@ -1,13 +1,16 @@
 //! The gather ([`super::gather_block`]) for spheres, with each ball's 3-vectors held in one
-//! AVX2 register (lanes x, y, z; the fourth lane is never stored where it would be read).
-//! The scalar loop, compiled for AVX2, spends most of its instructions moving components in
-//! and out of registers and on the stack; here one instruction does what three did.
+//! AVX2 register (lanes x, y, z; the fourth lane is zero or never stored where it would be
+//! read). The scalar loop, compiled for AVX2, spends most of its instructions moving
+//! components in and out of registers and on the stack; here one instruction does what three
+//! did. Its wall contacts come from [`super::wall_pass`], and it measures the drift it does
+//! for the next gather's promise (see [`super::BOUND`] and [`super::Mirrors::defer`]).
 //!
 //! Every component sees the scalar loop's IEEE operations in its order (AVX2's add, sub,
 //! mul, div and sqrt round as their scalar forms, nothing is fused, and the horizontal sums
 //! of a norm add x, y and z left to right, as glam's dot does), so the bits are the scalar
-//! loop's (unit test below; the whole-run determinism and golden-hash tests run it too).
-//! Energy tracking keeps the scalar loop.
+//! loop's (`sphere_gather_gives_the_plain_gathers_bits` in the verification tests; the
+//! whole-run determinism and golden-hash tests run it too). Energy tracking keeps the scalar
+//! loop.
 
 use super::{BlockArrays, GatherViews, Gathered, Kin, OverlapWatch, BOUND};
 use crate::math::{Vector, D3};
