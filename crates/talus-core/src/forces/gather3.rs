@@ -116,13 +116,24 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     // The wall overlaps are `wall_pass`'s.
     let watch = OverlapWatch::default();
     let mut bad = None;
-    let mut max_d2 = 0.0f64;
+    // The largest squared displacement, in lane 0. maxsd(d, m) gives m where d is NaN, as
+    // f64::max does in the scalar loop (m is never NaN: it starts at 0 and takes only d > m).
+    let mut max_d2 = _mm_setzero_pd();
     let mut large_lanes = 0;
     let bound = _mm256_set1_pd(BOUND);
     let (lo, len) = (range.start, range.len());
     let ba = BlockArrays::of(g, range, DRIFT);
     let out = c.out.as_slice();
     assert!(ba.xstart[len] as usize <= out.len());
+    // Every per-ball array is cut to the range (so the loop's indices need no check of
+    // their own); the reference positions are there or not at all.
+    assert!(ba.damp.len() == len && ba.fixity.len() == len && ba.inertia.len() == len);
+    assert!(ba.applied.len() == len && ba.radius.len() == len && ba.mass.len() == len);
+    assert!(ba.material.len() == len && ba.xstart.len() == len + 1);
+    assert!(!have_walls || ba.wstart.len() == len + 1);
+    assert!(!(DRIFT && have_ref) || ba.refp.len() == len);
+    // A deferring gather cannot end in error (`Mirrors::defer`), so it skips the finite test.
+    let test_finite = !(DRIFT && g.defer);
     let gravity = from_dvec3(p.gravity);
     let kick = _mm256_set1_pd(p.kick);
     let commit = _mm256_set1_pd(g.commit);
@@ -233,7 +244,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             store3(g.vel.get(b), vn);
             store3(g.spin.get(b), wn);
         }
-        if bad.is_none() && !finite3(x, vn, wn) {
+        if test_finite && bad.is_none() && !finite3(x, vn, wn) {
             bad = Some(b);
         }
         if DRIFT {
@@ -250,7 +261,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             _mm256_store_pd(kp, k0);
             _mm256_store_pd(kp.add(4), k1);
             if have_ref {
-                max_d2 = max_d2.max(norm2(_mm256_sub_pd(xn, load3(&ba.refp[o]))));
+                let d2 = norm2(_mm256_sub_pd(xn, load3(&ba.refp[o])));
+                max_d2 = _mm_max_sd(_mm_set_sd(d2), max_d2);
             }
             // What the next gather's promise needs of this ball (see `BOUND`). (A sum, not a
             // maximum, so that a NaN carries over.)
@@ -259,5 +271,5 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             large_lanes |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(large, bound));
         }
     }
-    (watch, bad, max_d2, large_lanes & 0b111 == 0)
+    (watch, bad, _mm_cvtsd_f64(max_d2), large_lanes & 0b111 == 0)
 }
