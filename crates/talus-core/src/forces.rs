@@ -592,6 +592,44 @@ struct BallNow<D: Dim> {
     mat: u16,
 }
 
+/// The walls as one pass's wall contacts see them: each plane's normal and point in the
+/// world frame, applied once per pass instead of once per contact (they are the same for
+/// every ball), and the flattened linear laws when the specialised law serves wall contacts
+/// too (as for pairs: every model linear, no energy tracking, not `composed_law_only`; it
+/// performs the composed law's operations, so the choice changes no bit).
+pub(crate) struct WallsNow<'a, D: Dim> {
+    walls: &'a [Wall<D>],
+    planes: Vec<Option<(D::Vector, D::Vector)>>,
+    linear: Option<LinearTable>,
+    /// Balls on planes alone take [`plane_contacts`] (without energy tracking, and not
+    /// under `composed_law_only`, which keeps the general path as the reference).
+    plane_path: bool,
+}
+
+impl<'a, D: Dim> WallsNow<'a, D> {
+    pub(crate) fn new(walls: &'a [Wall<D>], p: &ForceParams<D>) -> Self {
+        WallsNow {
+            walls,
+            planes: walls.iter().map(|w| w.plane_now()).collect(),
+            linear: if p.energy || p.plain_gather {
+                None
+            } else {
+                LinearTable::new(p.models)
+            },
+            plane_path: !p.energy && !p.plain_gather,
+        }
+    }
+
+    /// [`Wall::closest`] of facet k of wall w.
+    #[inline]
+    fn closest(&self, w: usize, k: usize, x: D::Vector) -> crate::walls::FacetHit<D> {
+        match self.planes[w] {
+            Some((nw, pw)) => Wall::<D>::plane_hit(nw, pw, x),
+            None => self.walls[w].closest(k, x),
+        }
+    }
+}
+
 /// One ball's wall contacts for this cycle, with one contact per shared edge or vertex.
 /// Returns (force, moment) on the ball and writes per-entry wall forces.
 #[inline]
@@ -599,12 +637,18 @@ struct BallNow<D: Dim> {
 fn ball_wall_contacts<D: Dim>(
     b: usize,
     balls: &BallNow<D>,
-    walls: &[Wall<D>],
+    walls: &WallsNow<D>,
     entries: &mut [WallContact<D>],
     p: &ForceParams<D>,
     watch: &mut OverlapWatch,
     en: &mut [f64; 4],
 ) -> (D::Vector, D::Ang) {
+    let planes_only = walls.plane_path
+        && entries.iter().all(|e| now_plane(walls, e))
+        && entries.windows(2).all(|w| w[0].wall < w[1].wall);
+    if planes_only {
+        return plane_contacts(b, balls, walls, entries, p, watch);
+    }
     // Closest features of all candidates first: a stack buffer for the usual few, the heap
     // for balls over fine meshes.
     const MAXC: usize = 12;
@@ -624,7 +668,7 @@ fn ball_wall_contacts<D: Dim>(
 fn wall_core<D: Dim>(
     b: usize,
     ball: &BallNow<D>,
-    walls: &[Wall<D>],
+    now: &WallsNow<D>,
     entries: &mut [WallContact<D>],
     p: &ForceParams<D>,
     watch: &mut OverlapWatch,
@@ -632,6 +676,7 @@ fn wall_core<D: Dim>(
     hits: &mut [(D::Vector, f64, Feature)],
     keep: &mut [bool],
 ) -> (D::Vector, D::Ang) {
+    let walls = now.walls;
     let mut f_ball = D::Vector::ZERO;
     let mut m_ball = D::Ang::ZERO;
     let x = ball.x;
@@ -639,7 +684,7 @@ fn wall_core<D: Dim>(
     let ne = entries.len();
     for k in 0..ne {
         let e = &entries[k];
-        let h = walls[e.wall as usize].closest(e.facet as usize, x);
+        let h = now.closest(e.wall as usize, e.facet as usize, x);
         hits[k] = (h.point, h.distance, h.feature);
         keep[k] = h.distance < r;
     }
@@ -716,64 +761,148 @@ fn wall_core<D: Dim>(
             }
         }
     }
-    let m_b = ball.m;
     for k in 0..entries.len() {
         let e = &mut entries[k];
         // An active contact that has just opened (out of reach, not hidden by another
         // feature) is evaluated once more so that the energy ledger books the second half of
         // its last dashpot force; `evaluate` then returns no force and resets the history.
-        let opening = p.energy && k < ne && !keep[k] && e.hist.is_active() && hits[k].1 >= r;
-        if (k >= ne || !keep[k]) && !opening {
-            if !e.hist.is_fresh() {
-                e.hist = ContactHistory {
-                    fs: D::Vector::ZERO,
-                    flags: e.hist.flags & BONDED,
-                };
-            }
-            e.force = D::Vector::ZERO;
+        let opening = p.energy && !keep[k] && e.hist.is_active() && hits[k].1 >= r;
+        if !keep[k] && !opening {
+            forget_wall(e);
             continue;
         }
-        let wall = &walls[e.wall as usize];
         let (cp, dist, _) = hits[k];
-        let n = if dist > 0.0 {
-            (cp - x) / dist
-        } else {
-            D::Vector::from3([0.0, 0.0, -1.0])
+        let sums = (&mut f_ball, &mut m_ball);
+        touching_wall(b, ball, now, e, (cp, dist), opening, p, watch, en, sums);
+    }
+    (f_ball, m_ball)
+}
+
+/// Whether entry e lies on a plane.
+#[inline]
+fn now_plane<D: Dim>(now: &WallsNow<D>, e: &WallContact<D>) -> bool {
+    now.planes[e.wall as usize].is_some()
+}
+
+/// A wall candidate out of reach: no force, and its shear history forgotten (the bond flag
+/// kept).
+#[inline]
+fn forget_wall<D: Dim>(e: &mut WallContact<D>) {
+    if !e.hist.is_fresh() {
+        e.hist = ContactHistory {
+            fs: D::Vector::ZERO,
+            flags: e.hist.flags & BONDED,
         };
-        let a = cp - x;
-        let vb = ball.v + D::cross_av(ball.w, a);
-        // Velocity of the wall's material point that is at cp now (t + Δt), taken at mid-step
-        // t + ½Δt like the ball's velocity: for a spinning wall that point was at
-        // cp − ½Δt ω×(cp − c), so subtract ½Δt ω×(ω×(cp − c)). Without this the relative
-        // velocity of a body riding a turntable is off by ½Δt ω² r and it creeps.
-        let vw = wall.velocity_at(cp)
-            - D::cross_av(
-                wall.spin_now,
-                D::cross_av(wall.spin_now, cp - wall.center()),
-            ) * (0.5 * p.dt);
-        let gap = dist - r;
-        let ps = PairState::<D> {
+    }
+    e.force = D::Vector::ZERO;
+}
+
+/// [`wall_core`] for a ball whose candidates lie on distinct planes, without energy tracking:
+/// a plane is one facet, so none of the feature rules or the history hand-over between a
+/// wall's facets applies, and each candidate is a contact where it touches. The same
+/// operations in the same order as there, so the same bits, without its bookkeeping.
+#[inline]
+fn plane_contacts<D: Dim>(
+    b: usize,
+    ball: &BallNow<D>,
+    now: &WallsNow<D>,
+    entries: &mut [WallContact<D>],
+    p: &ForceParams<D>,
+    watch: &mut OverlapWatch,
+) -> (D::Vector, D::Ang) {
+    let mut f_ball = D::Vector::ZERO;
+    let mut m_ball = D::Ang::ZERO;
+    for e in entries.iter_mut() {
+        let Some((nw, pw)) = now.planes[e.wall as usize] else {
+            unreachable!("plane_contacts is called for planes only");
+        };
+        let h = Wall::<D>::plane_hit(nw, pw, ball.x);
+        if h.distance < ball.r {
+            let sums = (&mut f_ball, &mut m_ball);
+            let hit = (h.point, h.distance);
+            touching_wall(b, ball, now, e, hit, false, p, watch, &mut [0.0; 4], sums);
+        } else {
+            forget_wall(e);
+        }
+    }
+    (f_ball, m_ball)
+}
+
+/// One touching wall contact (or, with `opening`, one that has just opened, for the energy
+/// ledger) at closest point `cp`, `dist` from the ball's centre: its force and moment on the
+/// ball added to `sums`, the entry's force and point written.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn touching_wall<D: Dim>(
+    b: usize,
+    ball: &BallNow<D>,
+    now: &WallsNow<D>,
+    e: &mut WallContact<D>,
+    (cp, dist): (D::Vector, f64),
+    opening: bool,
+    p: &ForceParams<D>,
+    watch: &mut OverlapWatch,
+    en: &mut [f64; 4],
+    (f_ball, m_ball): (&mut D::Vector, &mut D::Ang),
+) {
+    let (x, r, m_b) = (ball.x, ball.r, ball.m);
+    let wall = &now.walls[e.wall as usize];
+    let n = if dist > 0.0 {
+        (cp - x) / dist
+    } else {
+        D::Vector::from3([0.0, 0.0, -1.0])
+    };
+    let a = cp - x;
+    let vb = ball.v + D::cross_av(ball.w, a);
+    // Velocity of the wall's material point that is at cp now (t + Δt), taken at mid-step
+    // t + ½Δt like the ball's velocity: for a spinning wall that point was at
+    // cp − ½Δt ω×(cp − c), so subtract ½Δt ω×(ω×(cp − c)). Without this the relative
+    // velocity of a body riding a turntable is off by ½Δt ω² r and it creeps.
+    let vw = wall.velocity_at(cp)
+        - D::cross_av(
+            wall.spin_now,
+            D::cross_av(wall.spin_now, cp - wall.center()),
+        ) * (0.5 * p.dt);
+    let gap = dist - r;
+    let ps = PairState::<D> {
+        n,
+        gap,
+        r1: r,
+        r2: f64::INFINITY,
+        mass: m_b,
+        vc: vw - vb,
+        dw: wall.spin_now - ball.w,
+        spin_n: 0.5 * D::twist(ball.w + wall.spin_now, n),
+    };
+    let fast = now.linear.as_ref().filter(|_| !e.hist.is_bonded());
+    let f = if let Some(t) = fast {
+        // The specialised law: no energies (so no opening contact), no rolling moment (the
+        // composed law's zero taken from the moment would change no bit: x − (+0) is x).
+        let l = t.get(ball.mat, wall.material);
+        let (vc, spin_n) = (ps.vc, ps.spin_n);
+        let f = linear_force::<D>(
+            l,
             n,
             gap,
-            r1: r,
-            r2: f64::INFINITY,
-            mass: m_b,
-            vc: vw - vb,
-            dw: wall.spin_now - ball.w,
-            spin_n: 0.5 * D::twist(ball.w + wall.spin_now, n),
-        };
+            r,
+            f64::INFINITY,
+            vc,
+            spin_n,
+            || m_b,
+            &mut e.hist,
+            p.dt,
+        );
+        *m_ball += D::cross_vv(a, -f);
+        f
+    } else {
         let model = p.models.get(ball.mat, wall.material);
         let o = evaluate(model, &ps, &mut e.hist, &mut e.extra, p.dt, p.energy);
         if opening {
             en[1] += o.e_dash;
             e.force = D::Vector::ZERO;
-            continue;
+            return;
         }
-        // o.f acts on the wall; the ball gets the opposite.
-        f_ball -= o.f;
-        m_ball += D::cross_vv(a, -o.f) - o.m;
-        e.force = o.f;
-        e.point = cp;
+        *m_ball += D::cross_vv(a, -o.f) - o.m;
         if p.energy {
             en[0] += o.e_slip;
             en[1] += o.e_dash;
@@ -781,16 +910,20 @@ fn wall_core<D: Dim>(
             // Work of the wall on the ball: force on ball · wall velocity × dt.
             en[3] += (-o.f).dot(vw) * p.dt;
         }
-        let ratio = -gap / r;
-        if ratio > watch.ratio {
-            *watch = OverlapWatch {
-                ratio,
-                ball: b,
-                with_wall: true,
-            };
-        }
+        o.f
+    };
+    // f acts on the wall; the ball gets the opposite.
+    *f_ball -= f;
+    e.force = f;
+    e.point = cp;
+    let ratio = -gap / r;
+    if ratio > watch.ratio {
+        *watch = OverlapWatch {
+            ratio,
+            ball: b,
+            with_wall: true,
+        };
     }
-    (f_ball, m_ball)
 }
 
 /// The force pass's per-ball copies as the gather sees them, and what it does with them.
@@ -848,7 +981,7 @@ struct GatherViews<'a, D: Dim> {
     balls: &'a Balls<D>,
     contacts: &'a BallContacts<D>,
     wstart: &'a [u32],
-    walls: &'a [Wall<D>],
+    walls: &'a WallsNow<'a, D>,
     p: &'a ForceParams<'a, D>,
     /// Δt of the drift the copies hold (with `COMMIT`).
     commit: f64,
@@ -1256,6 +1389,8 @@ pub(crate) fn wall_pass<D: Dim>(
         return (OverlapWatch::default(), true);
     }
     assert!(kin.len() == n && wc.start[n] as usize == wc.entries.len());
+    let now = WallsNow::new(walls, p);
+    let walls = &now;
     let (start, ents, sums) = (
         &wc.start,
         SharedMut::new(&mut wc.entries),
@@ -1312,7 +1447,7 @@ pub(crate) fn wall_pass<D: Dim>(
 fn one_ball_walls<D: Dim>(
     b: usize,
     ball: &BallNow<D>,
-    walls: &[Wall<D>],
+    walls: &WallsNow<D>,
     ents: &mut [WallContact<D>],
     p: &ForceParams<D>,
     watch: &mut OverlapWatch,
@@ -1385,6 +1520,7 @@ pub(crate) fn gather<D: Dim>(
     let mut fmag = std::mem::take(&mut balls.force_mag);
     let mut vel = std::mem::take(&mut balls.vel);
     let mut spin = std::mem::take(&mut balls.spin);
+    let now = WallsNow::new(walls, p);
     let g = GatherViews {
         xr: SharedMut::new(xr),
         kin: SharedMut::new(kin),
@@ -1404,7 +1540,7 @@ pub(crate) fn gather<D: Dim>(
         balls: &*balls,
         contacts: c,
         wstart: &wc.start,
-        walls,
+        walls: &now,
         p,
         commit: commit.unwrap_or(0.0),
         drift: drift.unwrap_or((0.0, &[])),

@@ -258,15 +258,9 @@ impl<D: Dim> Wall<D> {
     #[inline]
     pub fn closest(&self, k: usize, p: D::Vector) -> FacetHit<D> {
         match &self.shape {
-            WallShape::Plane { point, normal } => {
-                let nw = D::rot_apply(self.rotation, *normal);
-                let pw = self.to_world(*point);
-                let d = (p - pw).dot(nw);
-                FacetHit {
-                    point: p - nw * d,
-                    distance: d,
-                    feature: Feature::Face,
-                }
+            WallShape::Plane { .. } => {
+                let (nw, pw) = self.plane_now().expect("a plane");
+                Self::plane_hit(nw, pw, p)
             }
             WallShape::Mesh(m) => {
                 let pl = self.to_local(p);
@@ -279,6 +273,31 @@ impl<D: Dim> Wall<D> {
                     feature: feat,
                 }
             }
+        }
+    }
+
+    /// A plane's unit normal and reference point in the world frame as the wall stands now
+    /// (`None` for a mesh): what [`Wall::closest`] applies the wall's rotation and
+    /// displacement to, the same for every ball.
+    #[inline]
+    pub(crate) fn plane_now(&self) -> Option<(D::Vector, D::Vector)> {
+        match &self.shape {
+            WallShape::Plane { point, normal } => {
+                Some((D::rot_apply(self.rotation, *normal), self.to_world(*point)))
+            }
+            WallShape::Mesh(_) => None,
+        }
+    }
+
+    /// The closest point to p of the plane through pw with unit normal nw (both in the world
+    /// frame, from [`Wall::plane_now`]), and p's signed distance from it.
+    #[inline]
+    pub(crate) fn plane_hit(nw: D::Vector, pw: D::Vector, p: D::Vector) -> FacetHit<D> {
+        let d = (p - pw).dot(nw);
+        FacetHit {
+            point: p - nw * d,
+            distance: d,
+            feature: Feature::Face,
         }
     }
 

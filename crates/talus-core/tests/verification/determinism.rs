@@ -431,6 +431,53 @@ fn sphere_gather_gives_the_plain_gathers_bits() {
     );
 }
 
+/// The specialised linear law serves wall contacts too, and balls whose candidates are all
+/// planes take a short path of their own: both give the bits of the composed law on the
+/// general path, which `composed_law_only` keeps. A side wall moves and spins, balls touch
+/// planes alone and the mesh floor, fused chains meet single steps, one and two threads.
+/// (Mutation-checked: a wrong moment sign in the specialised law, and a distance off by one
+/// part in 10¹² on the short path, fail it.)
+#[test]
+fn wall_contacts_take_the_composed_laws_bits() {
+    let make = |composed: bool| {
+        let mut w = scene();
+        // No rolling resistance, so that the specialised law applies.
+        let model = ContactModel::linear_deformability(1.0e7, 2.0, 0.5)
+            .with_dashpot(Dashpot::pfc(0.2, 0.1, 3));
+        w.models = ContactTable::uniform(1, model);
+        w.composed_law_only = composed;
+        w.walls[0].set_motion(WallMotion {
+            velocity: Velocity::Constant(DVec3::new(0.05, 0.0, 0.0)),
+            spin: DVec3::new(0.0, 0.0, 0.3),
+            center: DVec3::new(-0.065, 0.0, 0.0),
+        });
+        w
+    };
+    let (mut a, mut b) = (make(false), make(true));
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for n in [1, 40, 3, 600, 900] {
+        two.install(|| a.cycle(n)).unwrap();
+        b.cycle(n).unwrap();
+        a.step().unwrap();
+        b.step().unwrap();
+        assert_eq!(full_state(&a), full_state(&b), "after {} steps", a.steps);
+    }
+    // Balls on the planes (the side walls) and on the mesh, touching now.
+    let touching = |wall: u32| {
+        (a.wall_contacts().entries.iter())
+            .filter(|e| e.wall == wall && e.hist.is_active())
+            .count()
+    };
+    let (sides, floor) = ((0..4).map(touching).sum::<usize>(), touching(4));
+    assert!(
+        sides > 20 && floor > 20,
+        "{sides} on the planes, {floor} on the mesh"
+    );
+}
+
 /// A state that overflows inside `cycle`, where the fused gathers leave the ball arrays
 /// behind while their numbers stay within bounds, stops at the same step and with the same
 /// ball arrays as `step` does. Stiff springs (linear, so that the kernel for spheres runs) and
