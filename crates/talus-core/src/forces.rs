@@ -644,7 +644,9 @@ fn ball_wall_contacts<D: Dim>(
     en: &mut [f64; 4],
 ) -> (D::Vector, D::Ang) {
     let planes_only = walls.plane_path
-        && entries.iter().all(|e| now_plane(walls, e))
+        && entries
+            .iter()
+            .all(|e| walls.planes[e.wall as usize].is_some())
         && entries.windows(2).all(|w| w[0].wall < w[1].wall);
     if planes_only {
         return plane_contacts(b, balls, walls, entries, p, watch);
@@ -776,12 +778,6 @@ fn wall_core<D: Dim>(
         touching_wall(b, ball, now, e, (cp, dist), opening, p, watch, en, sums);
     }
     (f_ball, m_ball)
-}
-
-/// Whether entry e lies on a plane.
-#[inline]
-fn now_plane<D: Dim>(now: &WallsNow<D>, e: &WallContact<D>) -> bool {
-    now.planes[e.wall as usize].is_some()
 }
 
 /// A wall candidate out of reach: no force, and its shear history forgotten (the bond flag
