@@ -947,6 +947,24 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     /// reads them before the chain's last gather or a list rebuild writes them from the copies.
     /// Three streams fewer to write.
     pub defer: bool,
+    /// With `defer`: which per-ball constants are known to be unused, so that the gather
+    /// need not read them.
+    pub unused: Unused,
+}
+
+/// Per-ball constants that every ball has at their neutral value (measured when a chain of
+/// fused cycles begins; nothing changes them inside one). A deferring gather does not read
+/// those arrays: the gather is bound by the bytes it moves per ball, not by its
+/// instructions, and these are 33 of them.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Unused {
+    /// Every applied force is +0.0 in each component, bit for bit, so adding a zero register
+    /// instead gives the same bits.
+    pub applied: bool,
+    /// No local damping coefficient is above zero, so no ball takes local damping.
+    pub damping: bool,
+    /// No ball has a fixed degree of freedom.
+    pub fixity: bool,
 }
 
 /// A ball's summed wall force and moment, and its Σ|F| after them (see
@@ -987,6 +1005,8 @@ struct GatherViews<'a, D: Dim> {
     replay: bool,
     /// As [`Mirrors::defer`].
     defer: bool,
+    /// As [`Mirrors::unused`] where `defer`, else nothing unused.
+    unused: Unused,
 }
 
 /// sign(f v) for local damping, 0 where f v = 0. (Formed without a branch: the sign of f v
@@ -1493,6 +1513,7 @@ pub(crate) fn gather<D: Dim>(
         wall_sums,
         replay,
         defer,
+        unused,
     } = mirrors;
     let fused = commit.is_some() || drift.is_some();
     let spheres = sphere_gather(p);
@@ -1542,6 +1563,7 @@ pub(crate) fn gather<D: Dim>(
         drift: drift.unwrap_or((0.0, &[])),
         replay,
         defer,
+        unused: if defer { unused } else { Unused::default() },
     };
     // Each combination of switches gets its own loop, without per-ball tests of them.
     let (c, d) = (commit.is_some(), drift.is_some());

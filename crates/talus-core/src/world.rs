@@ -190,6 +190,10 @@ pub struct World<D: Dim> {
     /// when the running chain of fused cycles began (nothing changes them inside one).
     #[serde(skip)]
     constants_bounded: bool,
+    /// The per-ball constants at their neutral value for every ball, measured with
+    /// `constants_bounded`.
+    #[serde(skip)]
+    unused: crate::forces::Unused,
     /// Per wall-touching ball: its wall sums of this cycle, from the wall pass (for the gather
     /// for spheres) or from the last fused plain gather (for its replay on error).
     #[serde(skip)]
@@ -231,6 +235,7 @@ impl<D: Dim> World<D> {
             pending_d2: 0.0,
             pending_bounded: false,
             constants_bounded: false,
+            unused: Default::default(),
             wall_sums: vec![],
         }
     }
@@ -377,6 +382,7 @@ impl<D: Dim> World<D> {
             wall_sums: &mut self.wall_sums,
             replay: false,
             defer,
+            unused: self.unused,
         };
         let (w2, bad, max_d2, drift_bounded) = gather(
             &mut self.balls,
@@ -436,6 +442,7 @@ impl<D: Dim> World<D> {
                 wall_sums: &mut self.wall_sums,
                 replay: true,
                 defer: false,
+                unused: Default::default(),
             };
             let p = ForceParams {
                 energy: false,
@@ -680,9 +687,7 @@ impl<D: Dim> World<D> {
     /// them whole, and a cycle that fails writes them as an unfused one would before it
     /// returns, so an error leaves them as `step` would.
     pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
-        // Only a chain of three or more cycles has gathers that can defer: those that both
-        // take over a drift and do the next (see `compute_forces`).
-        self.constants_bounded = n > 2 && self.measure_constants();
+        self.begin_chain(n);
         for s in 0..n {
             self.advance(s + 1 < n)?;
         }
@@ -696,7 +701,7 @@ impl<D: Dim> World<D> {
     /// at is known before its gather (`time + dt`, the very addition the cycle makes), so the
     /// gather knows whether another cycle follows.
     pub fn cycle_until(&mut self, n: u64, stop: impl Fn(f64) -> bool) -> Result<u64, StepError> {
-        self.constants_bounded = n > 2 && self.measure_constants();
+        self.begin_chain(n);
         let mut done = 0;
         while done < n.max(1) {
             let last = done + 1 >= n || !self.primed || stop(self.time + self.dt);
@@ -708,6 +713,26 @@ impl<D: Dim> World<D> {
         }
         debug_assert!(self.pending.is_none());
         Ok(done)
+    }
+
+    /// Measure the balls' constants for a chain of n fused cycles: only a chain of three or
+    /// more has gathers that can defer (those that both take over a drift and do the next,
+    /// see `compute_forces`).
+    fn begin_chain(&mut self, n: u64) {
+        self.constants_bounded = n > 2 && self.measure_constants();
+        let b = &self.balls;
+        self.unused = if self.constants_bounded {
+            crate::forces::Unused {
+                applied: b
+                    .applied_force
+                    .iter()
+                    .all(|f| (0..D::N).all(|k| f.comp(k).to_bits() == 0)),
+                damping: b.damp.iter().all(|a| !(*a > 0.0)),
+                fixity: b.fixity.iter().all(|f| *f == 0),
+            }
+        } else {
+            Default::default()
+        };
     }
 
     /// Whether every radius, applied force, mass, inertia and local damping coefficient lies

@@ -202,7 +202,11 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         }
         let fg = _mm256_add_pd(
             _mm256_mul_pd(gravity, _mm256_set1_pd(mb)),
-            load3(&ba.applied[o]),
+            if g.unused.applied {
+                _mm256_setzero_pd()
+            } else {
+                load3(&ba.applied[o])
+            },
         );
         f = _mm256_add_pd(f, fg);
         if MAG {
@@ -216,8 +220,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = ba.damp[o];
-        let fix = ba.fixity[o];
+        let alpha = if g.unused.damping { 0.0 } else { ba.damp[o] };
+        let fix = if g.unused.fixity { 0 } else { ba.fixity[o] };
         let (mut fd, mut md) = (f, m);
         if alpha > 0.0 {
             let (c0, c1) = (_mm256_set1_pd(1.0 - alpha), _mm256_set1_pd(1.0 + alpha));
