@@ -223,6 +223,41 @@ fn full_state(w: &World<D3>) -> Vec<u64> {
     v
 }
 
+/// A chain's gather skips the applied forces, damping coefficients and fixities only where
+/// every ball has them neutral: one ball with one of them set is enough to make the chain
+/// read them all, and the chain then gives the bits of single steps (which never skip).
+/// Each of the three is set on one ball of a column that has none of them otherwise.
+#[test]
+fn chains_read_the_constants_one_ball_sets() {
+    let setups: [(&str, fn(&mut World<D3>, usize)); 3] = [
+        ("applied force", |w, i| {
+            w.balls.applied_force[i] = DVec3::new(0.0, 0.0, 1.0e-3)
+        }),
+        ("local damping", |w, i| w.balls.damp[i] = 0.7),
+        ("fixity", |w, i| w.balls.fixity[i] = 0b001),
+    ];
+    for (what, set) in setups {
+        let make = || {
+            let mut w = column_of(300);
+            set(&mut w, 123);
+            w
+        };
+        let (mut a, mut b) = (make(), make());
+        for n in [40, 160] {
+            a.cycle(n).unwrap();
+            for _ in 0..n {
+                b.step().unwrap();
+            }
+            assert_eq!(
+                full_state(&a),
+                full_state(&b),
+                "{what}: after {} steps",
+                a.steps
+            );
+        }
+    }
+}
+
 /// `cycle(n)` fuses each cycle's drift into the previous cycle's gather; it must give the
 /// bits of n calls of `step`: moving and rotating walls, list rebuilds with reordering, an
 /// automatic timestep, local damping and energy tracking included, and with the composed law
