@@ -94,7 +94,7 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     }
     w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
     if let Some(hw) = a.side_walls {
-        if !(hw > 0.0) {
+        if hw.is_nan() || hw <= 0.0 {
             bail!("--side-walls must be a positive half width in metres, got {hw}");
         }
         w.walls

@@ -375,6 +375,7 @@ struct Views<'a, D: Dim> {
 
 /// The pair loop. `GENERAL`: bonded pairs and energy tracking may be present (far pairs can
 /// still need the law); `MAG`: accumulate Σ|F| per ball.
+#[allow(clippy::needless_range_loop)] // the index addresses several arrays
 fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(
     v: &Views<D>,
     law: &L,

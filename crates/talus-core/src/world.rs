@@ -273,7 +273,7 @@ impl<D: Dim> World<D> {
         for w in &mut self.walls {
             w.prepare(2.0 * (rmax + skin));
         }
-        if self.reorder_interval > 0 && self.rebuilds % self.reorder_interval == 0 {
+        if self.reorder_interval > 0 && self.rebuilds.is_multiple_of(self.reorder_interval) {
             self.reorder(2.0 * rmax + skin);
         }
         self.contacts.free_derived();
@@ -727,7 +727,7 @@ impl<D: Dim> World<D> {
                     .applied_force
                     .iter()
                     .all(|f| (0..D::N).all(|k| f.comp(k).to_bits() == 0)),
-                damping: b.damp.iter().all(|a| !(*a > 0.0)),
+                damping: !b.damp.iter().any(|a| *a > 0.0),
                 fixity: b.fixity.iter().all(|f| *f == 0),
             }
         } else {
@@ -1050,15 +1050,16 @@ impl<D: Dim> World<D> {
     /// Restore a state written by [`World::to_checkpoint`].
     pub fn from_checkpoint(bytes: &[u8]) -> Result<Self, String> {
         let head = CHECKPOINT_MAGIC.len();
-        if bytes.len() >= head && bytes[..head - 1] == CHECKPOINT_MAGIC[..head - 1] {
-            if bytes[head - 1] != CHECKPOINT_MAGIC[head - 1] {
-                return Err(format!(
-                    "checkpoint layout version {} is not this talus' version {}: it was \
-                     written by another talus version; rebuild the model from its scenario",
-                    bytes[head - 1] as char,
-                    CHECKPOINT_MAGIC[head - 1] as char
-                ));
-            }
+        if bytes.len() >= head
+            && bytes[..head - 1] == CHECKPOINT_MAGIC[..head - 1]
+            && bytes[head - 1] != CHECKPOINT_MAGIC[head - 1]
+        {
+            return Err(format!(
+                "checkpoint layout version {} is not this talus' version {}: it was \
+                 written by another talus version; rebuild the model from its scenario",
+                bytes[head - 1] as char,
+                CHECKPOINT_MAGIC[head - 1] as char
+            ));
         }
         if bytes.len() < head + 2 || &bytes[..head] != CHECKPOINT_MAGIC {
             return Err("not a talus checkpoint (bad magic bytes)".into());

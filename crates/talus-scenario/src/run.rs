@@ -356,7 +356,8 @@ fn event_at(sc: &Scenario, st: &RunState, end: f64, t: f64) -> bool {
             When::On(..) => st.due[k],
         };
         // `triggers::apply_due`'s test.
-        !st.fired[k] && due.is_some_and(|d| !(t + 1e-12 < d))
+        !st.fired[k]
+            && due.is_some_and(|d| (t + 1e-12).partial_cmp(&d) != Some(std::cmp::Ordering::Less))
     })
 }
 

@@ -578,6 +578,7 @@ impl<D: Dim> WallContacts<D> {
 
     /// Drop the lists (after balls were renumbered); they are rebuilt from scratch, so
     /// ball–wall shear history is lost — callers remap instead where it matters.
+    #[allow(clippy::needless_range_loop)] // the index addresses several arrays
     pub fn remap(&mut self, map: &[Option<u32>], nballs: usize) {
         let mut per: Vec<Vec<WallContact<D>>> = vec![Vec::new(); nballs];
         for b in 0..self.start.len().saturating_sub(1) {
@@ -668,6 +669,7 @@ mod tests {
     /// The slots of the pairs that reach into a later force block: exactly those pairs, each
     /// ball's in pair order, numbered from its `xstart`.
     #[test]
+    #[allow(clippy::needless_range_loop)] // the index addresses several arrays
     fn cross_block_slots_follow_the_blocks() {
         let n = 5000u32;
         let fb = force_block(n as usize) as u32;

@@ -445,7 +445,7 @@ type V = __m256d;
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn st(s: &mut Stage, c: usize, q: usize, x: V) {
-    debug_assert!(q % 4 == 0);
+    debug_assert!(q.is_multiple_of(4));
     _mm256_store_pd(s.group_mut(q).x[c].as_mut_ptr(), x)
 }
 

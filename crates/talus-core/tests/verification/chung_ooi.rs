@@ -226,6 +226,7 @@ fn two_spheres(
 /// zero crossings within 1 %, and the rebound speed within 0.1 % (e = 1: velocity Verlet
 /// with a force that depends on the position only returns the energy to O(Δt²)).
 /// Every sampled (δ, F) pair lies on F = 4/3 E*√R* δ^{3/2} to round-off (1e-9 relative).
+#[allow(clippy::too_many_arguments)] // a test helper: each argument is one case's number
 fn check_peak(
     label: &str,
     imp: &Impact,
@@ -438,6 +439,7 @@ struct Oblique {
     dmax_over_r: f64,
 }
 
+#[allow(clippy::too_many_arguments)] // a test helper: each argument is one case's number
 fn oblique(
     m: Mat,
     r: f64,
@@ -567,6 +569,7 @@ fn test4_oblique_impact_angle_sweep() {
 /// * spin plateau rω'/(μ v_n) = −5 and recoil ψ2 = ψ1 − 7 within 1 % for steel, ψ2 at
 ///   ψ1 = 10 and 13 (VALIDATION.md's points; at ψ1 = 8 the line value 1 is a difference of
 ///   two O(7) terms).
+///
 /// The torque arm of a ball–facet contact is |x_c − x| = R − δ (the contact point is the
 /// closest point of the facet, PFC's rule), and these tiny spheres overlap a lot: δmax/R is
 /// 6.5e-3 for steel and 2.7e-2 for polyethylene. So the spin is below 5 by a fraction
@@ -638,6 +641,7 @@ fn beta_of(vt_out: f64, omega_kratos: f64, r: f64, vct: f64) -> f64 {
 /// * Coulomb impulse: the closed form β = χ − 1 also needs J_t = μ J_n (sliding throughout,
 ///   friction limited by the total normal force). Gated at 1 % (the reviewer's figure, on β
 ///   for χ ≤ 0.6 where |β| ≥ 0.4 and on 1 + β = χ for every χ < 1) wherever `gate`.
+#[allow(clippy::too_many_arguments)] // a test helper: each argument is one case's number
 fn sliding_checks(
     label: &str,
     chi: f64,
@@ -687,6 +691,7 @@ fn sliding_checks(
 ///   rigid-body property, so the reviewer's 1 % gates only χ ≤ 0.36 here and the rest is
 ///   reported with J_t/(μJ_n). With PFC's `Elastic` basis the deficit is the dashpot's share
 ///   of the normal impulse, ≈ 5 % for e = 0.5 (printed too).
+///
 /// No-slip branch (χ > 1): reported against the digitised curve [D].
 #[test]
 fn test6_pre_spin_on_plane() {

@@ -229,7 +229,8 @@ fn full_state(w: &World<D3>) -> Vec<u64> {
 /// Each of the three is set on one ball of a column that has none of them otherwise.
 #[test]
 fn chains_read_the_constants_one_ball_sets() {
-    let setups: [(&str, fn(&mut World<D3>, usize)); 3] = [
+    type Set = fn(&mut World<D3>, usize);
+    let setups: [(&str, Set); 3] = [
         ("applied force", |w, i| {
             w.balls.applied_force[i] = DVec3::new(0.0, 0.0, 1.0e-3)
         }),

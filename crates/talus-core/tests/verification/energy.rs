@@ -61,23 +61,23 @@ fn scene<D: Dim>(model: ContactModel, dt: f64) -> World<D> {
     for n in 0..64usize {
         let mut p = [0.0; 3];
         let mut rest = n;
-        for k in 0..D::N {
+        for pk in p.iter_mut().take(D::N) {
             let c = rest % per;
             rest /= per;
-            p[k] = (c as f64 + 0.5) * spacing;
+            *pk = (c as f64 + 0.5) * spacing;
         }
         p[up] += 0.02; // lift off the floor
         let r = 0.007 + 0.004 * rng.next();
         let i = w.balls.add(D::Vector::from3(p), r, 2500.0, 0) as usize;
         let mut v = [0.0; 3];
-        for k in 0..D::N {
-            v[k] = 2.0 * rng.next() - 1.0;
+        for vk in v.iter_mut().take(D::N) {
+            *vk = 2.0 * rng.next() - 1.0;
         }
         w.balls.vel[i] = D::Vector::from3(v);
         // Some spin, so that rotational energy and the shear springs take part.
         let mut s = [0.0; 3];
-        for k in 0..3 {
-            s[k] = 100.0 * (2.0 * rng.next() - 1.0);
+        for sk in &mut s {
+            *sk = 100.0 * (2.0 * rng.next() - 1.0);
         }
         w.balls.spin[i] = D::Ang::from3(s);
     }

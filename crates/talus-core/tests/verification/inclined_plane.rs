@@ -43,6 +43,7 @@ pub(super) enum Surface {
 /// A triangulated rectangle: (nu × nv) quads of size h, each split along the same diagonal
 /// (so an interior vertex is shared by 6 triangles), lying in the plane spanned by the unit
 /// vectors `eu`, `ev` through `origin`, covering u ∈ [u0, u0 + nu h], v ∈ [v0, v0 + nv h].
+#[allow(clippy::too_many_arguments)] // a test helper: each argument is one case's number
 pub(super) fn grid_mesh(
     origin: DVec3,
     eu: DVec3,
