@@ -1041,11 +1041,48 @@ fn damping_factors(alpha: f64) -> (f64, f64) {
 /// An AVX2 loop ([`gather_avx2`]) may be called only where the processor has AVX2.
 type GatherLoop<D> = unsafe fn(&GatherViews<'_, D>, std::ops::Range<usize>) -> Gathered;
 
-/// What a gather loop reports: the worst wall overlap, the first ball that is not finite, the
-/// largest squared displacement of the next drift, and whether that drift and the balls'
-/// constant numbers are known to lie within [`BOUND`] (only the gather for spheres measures
-/// them; false elsewhere).
-type Gathered = (OverlapWatch, Option<usize>, f64, bool);
+/// What a gather loop reports.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Gathered {
+    /// The worst wall overlap.
+    pub watch: OverlapWatch,
+    /// The first ball that is not finite.
+    pub bad: Option<usize>,
+    /// The largest squared displacement of the next drift from the reference positions
+    /// (0 where the gather was given none).
+    pub max_d2: f64,
+    /// Whether that drift and the balls' constant numbers are known to lie within [`BOUND`]
+    /// (only the gather for spheres measures them; false elsewhere).
+    pub bounded: bool,
+    /// The largest squared half-step velocity of the next drift (only the gather for
+    /// spheres measures it, for [`crate::world`]'s travel bound; 0 elsewhere).
+    pub max_v2: f64,
+}
+
+impl Gathered {
+    /// Two blocks' reports as one: NaNs are ignored by the maxima, as in the loops.
+    fn join(self, o: Gathered) -> Gathered {
+        Gathered {
+            watch: worse(self.watch, o.watch),
+            bad: self.bad.or(o.bad),
+            max_d2: self.max_d2.max(o.max_d2),
+            bounded: self.bounded && o.bounded,
+            max_v2: self.max_v2.max(o.max_v2),
+        }
+    }
+}
+
+impl Default for Gathered {
+    fn default() -> Self {
+        Gathered {
+            watch: OverlapWatch::default(),
+            bad: None,
+            max_d2: 0.0,
+            bounded: true,
+            max_v2: 0.0,
+        }
+    }
+}
 
 /// Whether [`gather`] runs the loop for spheres in AVX2 registers ([`gather3`]), which takes
 /// the wall contacts from [`wall_pass`].
@@ -1118,8 +1155,14 @@ unsafe fn gather_plain<D: Dim, const E: bool, const M: bool, const C: bool, cons
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
 ) -> Gathered {
-    let (w, bad, d2) = gather_block::<D, E, M, C, R>(g, range);
-    (w, bad, d2, false)
+    let (watch, bad, max_d2) = gather_block::<D, E, M, C, R>(g, range);
+    Gathered {
+        watch,
+        bad,
+        max_d2,
+        bounded: false,
+        max_v2: 0.0,
+    }
 }
 
 /// [`gather_block`] compiled with AVX2's three-operand instructions and wider registers: the
@@ -1134,8 +1177,14 @@ unsafe fn gather_avx2<D: Dim, const E: bool, const M: bool, const C: bool, const
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
 ) -> Gathered {
-    let (w, bad, d2) = gather_block::<D, E, M, C, R>(g, range);
-    (w, bad, d2, false)
+    let (watch, bad, max_d2) = gather_block::<D, E, M, C, R>(g, range);
+    Gathered {
+        watch,
+        bad,
+        max_d2,
+        bounded: false,
+        max_v2: 0.0,
+    }
 }
 
 /// The arrays a gather loop reads per ball, cut to its range, so that their bound checks
@@ -1579,10 +1628,7 @@ pub(crate) fn gather<D: Dim>(
         .into_par_iter()
         // SAFETY: `gather_loop` picks an AVX2 loop only where the processor has AVX2.
         .map(|blk| unsafe { run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)) })
-        .reduce(
-            || (OverlapWatch::default(), None, 0.0, true),
-            |(wa, ba, da, ka), (wb, bb, db, kb)| (worse(wa, wb), ba.or(bb), da.max(db), ka && kb),
-        );
+        .reduce(Gathered::default, Gathered::join);
     balls.pos = pos;
     balls.disp = disp;
     balls.vel = vel;

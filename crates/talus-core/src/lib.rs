@@ -8,6 +8,7 @@ pub mod detect;
 pub mod forces;
 pub mod math;
 mod shared;
+mod travel;
 pub mod walls;
 pub mod world;
 

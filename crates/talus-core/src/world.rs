@@ -20,6 +20,7 @@ use crate::forces::{
     BOUND, TINY,
 };
 use crate::math::{det_sum, Dim, Vector};
+use crate::travel::Travel;
 use crate::walls::Wall;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -179,9 +180,13 @@ pub struct World<D: Dim> {
     /// gather or before a list rebuild. Always `None` between calls.
     #[serde(skip)]
     pending: Option<f64>,
-    /// The largest squared displacement from the reference positions of that drift.
+    /// How far that drift took the balls from their reference positions.
     #[serde(skip)]
-    pending_d2: f64,
+    pending_moved: Moved,
+    /// An upper bound on that distance for the balls' current positions (see
+    /// [`crate::travel`]); unknown after a load, so that the next test measures.
+    #[serde(skip)]
+    travel: Travel,
     /// Whether that drift and the balls' constant numbers lie within `forces::BOUND` (as
     /// the gather that did it measured).
     #[serde(skip)]
@@ -198,6 +203,21 @@ pub struct World<D: Dim> {
     /// for spheres) or from the last fused plain gather (for its replay on error).
     #[serde(skip)]
     wall_sums: Vec<crate::forces::WallSum<D>>,
+}
+
+/// How far a drift took the balls from their reference positions.
+#[derive(Clone, Copy, Debug)]
+enum Moved {
+    /// Measured: the largest squared displacement.
+    Exact(f64),
+    /// An upper bound on the largest displacement (see [`crate::travel`]).
+    Bound(f64),
+}
+
+impl Default for Moved {
+    fn default() -> Self {
+        Moved::Exact(0.0)
+    }
 }
 
 impl<D: Dim> World<D> {
@@ -232,7 +252,8 @@ impl<D: Dim> World<D> {
             kin: vec![],
             mirrors_fresh: false,
             pending: None,
-            pending_d2: 0.0,
+            pending_moved: Moved::Exact(0.0),
+            travel: Travel::default(),
             pending_bounded: false,
             constants_bounded: false,
             unused: Default::default(),
@@ -283,6 +304,10 @@ impl<D: Dim> World<D> {
         self.wall_contacts
             .rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
         self.ref_pos.clone_from(&self.balls.pos);
+        let reach = (self.ref_pos.iter())
+            .flat_map(|x| (0..D::N).map(move |k| x.comp(k).abs()))
+            .fold(0.0, f64::max);
+        self.travel = Travel::at_rebuild(reach);
         for w in &mut self.walls {
             w.mark_rebuilt();
         }
@@ -310,12 +335,47 @@ impl<D: Dim> World<D> {
     /// Whether balls (largest squared displacement `max_d2` since the last rebuild) and
     /// walls together have moved more than half the skin.
     fn displaced_beyond_skin(&self, max_d2: f64) -> bool {
+        self.beyond_skin(max_d2.sqrt())
+    }
+
+    /// Whether balls that moved `d` and the walls together have moved more than half the
+    /// skin. (Rounding is monotonic, so a bound on `d` that passes passes the exact `d` too.)
+    fn beyond_skin(&self, d: f64) -> bool {
         let wall_move = self
             .walls
             .iter()
             .map(|w| w.moved_since_rebuild())
             .fold(0.0, f64::max);
-        max_d2.sqrt() + wall_move > 0.5 * self.skin
+        d + wall_move > 0.5 * self.skin
+    }
+
+    /// Whether the balls, as the last drift left them (in the copies when one is pending),
+    /// and the walls have moved more than half the skin since the last rebuild; keeps the
+    /// travel bound. Measures exactly only where the bound does not settle it, so the
+    /// answer is always the exact one.
+    fn needs_rebuild(&mut self, moved: Moved) -> bool {
+        let d2 = match moved {
+            Moved::Exact(d2) => d2,
+            Moved::Bound(b) => {
+                if !self.beyond_skin(b) {
+                    self.travel.advance_to(b);
+                    return false;
+                }
+                self.measure_travel()
+            }
+        };
+        self.travel.measured(d2);
+        self.displaced_beyond_skin(d2)
+    }
+
+    /// The largest squared displacement from the reference positions of the positions the
+    /// copies hold, as the gather would have measured it.
+    fn measure_travel(&self) -> f64 {
+        let refp = &self.ref_pos;
+        (self.xr.par_iter().zip(refp.par_iter()))
+            .with_min_len(1024)
+            .map(|(xr, r)| (xr.0 - *r).norm2())
+            .reduce(|| 0.0, f64::max)
     }
 
     /// Compute forces and damped accelerations at the current state.
@@ -374,17 +434,22 @@ impl<D: Dim> World<D> {
             && self.constants_bounded
             && within_bound(self.gravity)
             && (0.0..=BOUND).contains(&self.dt);
+        // The gather for spheres measures the next drift's displacement only when the travel
+        // bound may reach half the skin by then (see `crate::travel`); otherwise it measures
+        // the drift's speed, which extends the bound.
+        let measure = !spheres || self.beyond_skin(self.travel.predicted());
+        let refp: &[D::Vector] = if measure { &self.ref_pos } else { &[] };
         let mirrors = Mirrors {
             xr: &mut self.xr,
             kin: &mut self.kin,
             commit,
-            drift: fuse.then_some((self.dt, self.ref_pos.as_slice())),
+            drift: fuse.then_some((self.dt, refp)),
             wall_sums: &mut self.wall_sums,
             replay: false,
             defer,
             unused: self.unused,
         };
-        let (w2, bad, max_d2, drift_bounded) = gather(
+        let got = gather(
             &mut self.balls,
             &self.contacts,
             &mut self.wall_contacts,
@@ -393,8 +458,14 @@ impl<D: Dim> World<D> {
             &mut self.ball_energy,
             mirrors,
         );
+        let (bad, drift_bounded) = (got.bad, got.bounded);
+        let moved = if measure {
+            Moved::Exact(got.max_d2)
+        } else {
+            Moved::Bound(self.travel.after_drift(got.max_v2, self.dt))
+        };
         // The gather for spheres took its wall contacts from the wall pass.
-        let w2 = if spheres { w_walls } else { w2 };
+        let w2 = if spheres { w_walls } else { got.watch };
         // The copies now hold the next drift (taken up only if this cycle ends without
         // error), or this cycle's state, which a later rebuild or an outside change may
         // make stale.
@@ -468,7 +539,7 @@ impl<D: Dim> World<D> {
             None => {
                 if fuse {
                     self.pending = Some(self.dt);
-                    self.pending_d2 = max_d2;
+                    self.pending_moved = moved;
                     self.pending_bounded = drift_bounded;
                     self.mirrors_fresh = true;
                 }
@@ -597,10 +668,10 @@ impl<D: Dim> World<D> {
         let t0 = Instant::now();
         let h = 0.5 * dt;
         let have_ref = self.ref_pos.len() == self.balls.len();
-        let max_d2 = match self.pending {
+        let moved = match self.pending {
             // The last gather did this cycle's drift.
-            Some(_) => self.pending_d2,
-            None => self.drift(dt),
+            Some(_) => self.pending_moved,
+            None => Moved::Exact(self.drift(dt)),
         };
         for w in &mut self.walls {
             w.advance(self.time, dt);
@@ -609,7 +680,7 @@ impl<D: Dim> World<D> {
         self.steps += 1;
         self.mirrors_fresh = true;
         self.timers.integrate += t0.elapsed().as_secs_f64();
-        if !have_ref || self.displaced_beyond_skin(max_d2) {
+        if !have_ref || self.needs_rebuild(moved) {
             self.commit_pending();
             self.rebuild();
             if let Timestep::Auto { safety } = self.timestep {

@@ -119,6 +119,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     // The largest squared displacement, in lane 0. maxsd(d, m) gives m where d is NaN, as
     // f64::max does in the scalar loop (m is never NaN: it starts at 0 and takes only d > m).
     let mut max_d2 = _mm_setzero_pd();
+    // The largest squared half-step velocity of the drift, likewise (for the travel bound).
+    let mut max_v2 = _mm_setzero_pd();
     let mut large_lanes = 0;
     let bound = _mm256_set1_pd(BOUND);
     let (lo, len) = (range.start, range.len());
@@ -268,6 +270,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
                 let d2 = norm2(_mm256_sub_pd(xn, load3(&ba.refp[o])));
                 max_d2 = _mm_max_sd(_mm_set_sd(d2), max_d2);
             }
+            max_v2 = _mm_max_sd(_mm_set_sd(norm2(vh)), max_v2);
             // What the next gather's promise needs of this ball (see `BOUND`). (A sum, not a
             // maximum, so that a NaN carries over.)
             let abs = |x: V| _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
@@ -275,5 +278,11 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             large_lanes |= _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(large, bound));
         }
     }
-    (watch, bad, _mm_cvtsd_f64(max_d2), large_lanes & 0b111 == 0)
+    Gathered {
+        watch,
+        bad,
+        max_d2: _mm_cvtsd_f64(max_d2),
+        bounded: large_lanes & 0b111 == 0,
+        max_v2: _mm_cvtsd_f64(max_v2),
+    }
 }
