@@ -33,8 +33,10 @@ pub struct Balls<D: Dim> {
     pub fixity: Vec<Fixity>,
     /// Local (Cundall) damping coefficient α per ball.
     pub damp: Vec<f64>,
-    /// Accumulated displacement since the last reset [m].
-    pub disp: Vec<D::Vector>,
+    /// Where each ball was at the last displacement reset [m]: its displacement is
+    /// `pos − disp_origin` ([`Balls::disp`]), formed when asked rather than summed every
+    /// cycle. (Moving a ball by hand moves its displacement with it.)
+    pub disp_origin: Vec<D::Vector>,
     /// Applied (external) force [N], added each cycle.
     pub applied_force: Vec<D::Vector>,
     // Working arrays of the cycle.
@@ -63,7 +65,7 @@ impl<D: Dim> Default for Balls<D> {
             group: vec![],
             fixity: vec![],
             damp: vec![],
-            disp: vec![],
+            disp_origin: vec![],
             applied_force: vec![],
             force: vec![],
             moment: vec![],
@@ -76,6 +78,16 @@ impl<D: Dim> Default for Balls<D> {
 }
 
 impl<D: Dim> Balls<D> {
+    /// Displacement of ball i since the last reset [m].
+    pub fn disp(&self, i: usize) -> D::Vector {
+        self.pos[i] - self.disp_origin[i]
+    }
+
+    /// Displacements of all balls since the last reset [m], in ball order.
+    pub fn displacements(&self) -> impl Iterator<Item = D::Vector> + '_ {
+        (self.pos.iter().zip(&self.disp_origin)).map(|(x, o)| *x - *o)
+    }
+
     pub fn len(&self) -> usize {
         self.pos.len()
     }
@@ -105,7 +117,7 @@ impl<D: Dim> Balls<D> {
         self.group.push(0);
         self.fixity.push(0);
         self.damp.push(0.0);
-        self.disp.push(D::Vector::ZERO);
+        self.disp_origin.push(pos);
         self.applied_force.push(D::Vector::ZERO);
         self.force.push(D::Vector::ZERO);
         self.moment.push(D::Ang::ZERO);
@@ -179,7 +191,7 @@ impl<D: Dim> Balls<D> {
         filt(&mut self.group, keep);
         filt(&mut self.fixity, keep);
         filt(&mut self.damp, keep);
-        filt(&mut self.disp, keep);
+        filt(&mut self.disp_origin, keep);
         filt(&mut self.applied_force, keep);
         filt(&mut self.force, keep);
         filt(&mut self.moment, keep);
@@ -207,7 +219,7 @@ impl<D: Dim> Balls<D> {
         p(&mut self.group, order);
         p(&mut self.fixity, order);
         p(&mut self.damp, order);
-        p(&mut self.disp, order);
+        p(&mut self.disp_origin, order);
         p(&mut self.applied_force, order);
         p(&mut self.force, order);
         p(&mut self.moment, order);

@@ -927,9 +927,9 @@ fn touching_wall<D: Dim>(
 pub(crate) struct Mirrors<'a, D: Dim> {
     pub xr: &'a mut [(D::Vector, f64)],
     pub kin: &'a mut [Kin<D>],
-    /// Some(Δt of that drift): the copies hold a drift that the ball arrays have not taken
-    /// (position, displacement, half-step velocities); the gather makes them take it.
-    pub commit: Option<f64>,
+    /// The copies hold a drift that the ball arrays have not taken (position, half-step
+    /// velocities); the gather makes them take it.
+    pub commit: bool,
     /// Some((Δt, reference positions)): after the second half kick, do the next cycle's
     /// first half kick and drift into the copies (not the ball arrays), measuring the
     /// largest squared displacement from the reference positions (when there is one per ball).
@@ -943,8 +943,8 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     /// Redo the last gather, which had `drift`, without it: the error path of a fused cycle.
     pub replay: bool,
     /// With `commit` and `drift`, on the gather for spheres ([`sphere_gather`]): the ball
-    /// arrays do not take the held drift's positions and half-step velocities either (only
-    /// its displacement), as no error can follow this gather (see [`BOUND`]) and nothing else
+    /// arrays do not take the held drift's positions and half-step velocities, as no error
+    /// can follow this gather (see [`BOUND`]) and nothing else
     /// reads them before the chain's last gather or a list rebuild writes them from the copies.
     /// Three streams fewer to write.
     pub defer: bool,
@@ -978,7 +978,6 @@ struct GatherViews<'a, D: Dim> {
     xr: SharedMut<(D::Vector, f64)>,
     kin: SharedMut<Kin<D>>,
     pos: SharedMut<D::Vector>,
-    disp: SharedMut<D::Vector>,
     vel: SharedMut<D::Vector>,
     spin: SharedMut<D::Ang>,
     force: SharedMut<D::Vector>,
@@ -998,8 +997,6 @@ struct GatherViews<'a, D: Dim> {
     wstart: &'a [u32],
     walls: &'a WallsNow<'a, D>,
     p: &'a ForceParams<'a, D>,
-    /// Δt of the drift the copies hold (with `COMMIT`).
-    commit: f64,
     /// Δt of the next drift and the reference positions (with `DRIFT`).
     drift: (f64, &'a [D::Vector]),
     /// As [`Mirrors::replay`].
@@ -1263,7 +1260,6 @@ fn gather_block<
             unsafe {
                 let (x, r) = *g.xr.get(b);
                 let k = &*g.kin.get(b);
-                *g.disp.get(b) += k.vel * g.commit;
                 *g.pos.get(b) = x;
                 if DRIFT {
                     *g.vel.get(b) = k.vel;
@@ -1531,7 +1527,7 @@ fn one_ball_walls<D: Dim>(
 /// energies.
 ///
 /// A gather with that next drift (one inside a chain of fused cycles) defers the end state:
-/// the ball arrays take only the drift the copies held (position, displacement, and the
+/// the ball arrays take only the drift the copies held (position and the
 /// half-step velocities), and keep the force pass's sums in `force` and `moment`; the
 /// accelerations, summed forces and end velocities stay in the copies' next drift alone. So
 /// the balls' arrays are streamed once less per cycle. The chain's last gather (no next
@@ -1565,18 +1561,17 @@ pub(crate) fn gather<D: Dim>(
         defer,
         unused,
     } = mirrors;
-    let fused = commit.is_some() || drift.is_some();
+    let fused = commit || drift.is_some();
     let spheres = sphere_gather(p);
     assert!(!fused || (xr.len() == n && kin.len() == n));
     assert!(!replay || (!fused && wall_sums.len() == wc.entries.len()));
     // The loop for spheres takes its wall sums from `wall_pass`, and only it defers.
     assert!(!spheres || wall_sums.len() == wc.entries.len());
-    assert!(!defer || (spheres && commit.is_some() && drift.is_some()));
+    assert!(!defer || (spheres && commit && drift.is_some()));
     if drift.is_some() {
         wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
     }
     let mut pos = std::mem::take(&mut balls.pos);
-    let mut disp = std::mem::take(&mut balls.disp);
     if p.energy {
         ball_energy.resize(n, [0.0; 5]);
     }
@@ -1592,7 +1587,6 @@ pub(crate) fn gather<D: Dim>(
         xr: SharedMut::new(xr),
         kin: SharedMut::new(kin),
         pos: SharedMut::new(&mut pos),
-        disp: SharedMut::new(&mut disp),
         vel: SharedMut::new(&mut vel),
         spin: SharedMut::new(&mut spin),
         force: SharedMut::new(&mut force),
@@ -1609,14 +1603,13 @@ pub(crate) fn gather<D: Dim>(
         wstart: &wc.start,
         walls: &now,
         p,
-        commit: commit.unwrap_or(0.0),
         drift: drift.unwrap_or((0.0, &[])),
         replay,
         defer,
         unused: if defer { unused } else { Unused::default() },
     };
     // Each combination of switches gets its own loop, without per-ball tests of them.
-    let (c, d) = (commit.is_some(), drift.is_some());
+    let (c, d) = (commit, drift.is_some());
     let run = match (p.energy, p.magnitudes) {
         (false, false) => gather_loop::<D, false, false>(c, d, spheres),
         (false, true) => gather_loop::<D, false, true>(c, d, spheres),
@@ -1630,7 +1623,6 @@ pub(crate) fn gather<D: Dim>(
         .map(|blk| unsafe { run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)) })
         .reduce(Gathered::default, Gathered::join);
     balls.pos = pos;
-    balls.disp = disp;
     balls.vel = vel;
     balls.spin = spin;
     balls.force = force;

@@ -26,9 +26,9 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 /// Checkpoint header; the last byte is the layout version, raised whenever the serialised
-/// world changes shape (2: force-block contact lists), so that an old file is refused
-/// instead of being misread.
-const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK2";
+/// world changes shape (2: force-block contact lists; 3: displacement origins in place of
+/// summed displacements), so that an old file is refused instead of being misread.
+const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK3";
 
 /// How the timestep is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -175,11 +175,11 @@ pub struct World<D: Dim> {
     /// balls since (no rebuild, which may reorder them), so the force pass need not copy them.
     #[serde(skip)]
     mirrors_fresh: bool,
-    /// Inside [`World::cycle`]: Some(Δt) when the gather has already done the next cycle's
-    /// drift into `xr` and `kin` only (with that Δt), which the ball arrays take at the next
-    /// gather or before a list rebuild. Always `None` between calls.
+    /// Inside [`World::cycle`]: true when the gather has already done the next cycle's
+    /// drift into `xr` and `kin` only, which the ball arrays take at the next gather or
+    /// before a list rebuild. Always false between calls.
     #[serde(skip)]
-    pending: Option<f64>,
+    pending: bool,
     /// How far that drift took the balls from their reference positions.
     #[serde(skip)]
     pending_moved: Moved,
@@ -251,7 +251,7 @@ impl<D: Dim> World<D> {
             xr: vec![],
             kin: vec![],
             mirrors_fresh: false,
-            pending: None,
+            pending: false,
             pending_moved: Moved::Exact(0.0),
             travel: Travel::default(),
             pending_bounded: false,
@@ -418,13 +418,13 @@ impl<D: Dim> World<D> {
         } else {
             (OverlapWatch::default(), false)
         };
-        let commit = self.pending.take();
+        let commit = std::mem::take(&mut self.pending);
         // A fused gather that cannot end in error need not leave the ball arrays as an error
         // would want them (`Mirrors::defer`): no overlap past the limit so far, and every
         // number it adds within `BOUND` (this cycle's shares and wall sums, and the drift and
         // the constant numbers that the last gather measured).
         let defer = fuse
-            && commit.is_some()
+            && commit
             && spheres
             && std::mem::take(&mut self.pending_bounded)
             && shares_bounded
@@ -508,7 +508,7 @@ impl<D: Dim> World<D> {
             let replay = Mirrors {
                 xr: &mut self.xr,
                 kin: &mut self.kin,
-                commit: None,
+                commit: false,
                 drift: None,
                 wall_sums: &mut self.wall_sums,
                 replay: true,
@@ -538,7 +538,7 @@ impl<D: Dim> World<D> {
             Some(i) => Err(self.not_finite(i)),
             None => {
                 if fuse {
-                    self.pending = Some(self.dt);
+                    self.pending = true;
                     self.pending_moved = moved;
                     self.pending_bounded = drift_bounded;
                     self.mirrors_fresh = true;
@@ -550,20 +550,18 @@ impl<D: Dim> World<D> {
 
     /// Make the ball arrays take a drift that the gather did into the per-ball copies only.
     fn commit_pending(&mut self) {
-        if let Some(dt) = self.pending.take() {
+        if std::mem::take(&mut self.pending) {
             let b = &mut self.balls;
             let (xr, kin) = (&self.xr, &self.kin);
             b.pos
                 .par_iter_mut()
                 .zip(b.vel.par_iter_mut().zip(b.spin.par_iter_mut()))
-                .zip(b.disp.par_iter_mut())
                 .enumerate()
                 .with_min_len(1024)
-                .for_each(|(k, ((x, (v, w)), d))| {
+                .for_each(|(k, (x, (v, w)))| {
                     *x = xr[k].0;
                     *v = kin[k].vel;
                     *w = kin[k].spin;
-                    *d += kin[k].vel * dt;
                 });
         }
     }
@@ -668,10 +666,11 @@ impl<D: Dim> World<D> {
         let t0 = Instant::now();
         let h = 0.5 * dt;
         let have_ref = self.ref_pos.len() == self.balls.len();
-        let moved = match self.pending {
+        let moved = if self.pending {
             // The last gather did this cycle's drift.
-            Some(_) => self.pending_moved,
-            None => Moved::Exact(self.drift(dt)),
+            self.pending_moved
+        } else {
+            Moved::Exact(self.drift(dt))
         };
         for w in &mut self.walls {
             w.advance(self.time, dt);
@@ -708,17 +707,14 @@ impl<D: Dim> World<D> {
             .par_iter_mut()
             .zip(b.spin.par_iter_mut())
             .zip(b.pos.par_iter_mut())
-            .zip(b.disp.par_iter_mut())
             .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
             .zip(self.xr.par_iter_mut().zip(self.kin.par_iter_mut()))
             .enumerate()
             .with_min_len(1024)
-            .map(|(k, (((((v, w), x), d), (a, aw)), (xr, kin)))| {
+            .map(|(k, ((((v, w), x), (a, aw)), (xr, kin)))| {
                 *v += *a * h;
                 *w += *aw * h;
-                let dx = *v * dt;
-                *x += dx;
-                *d += dx;
+                *x += *v * dt;
                 *xr = (*x, radius[k]);
                 *kin = crate::forces::Kin::new(*v, *w, mass[k], material[k]);
                 if have_ref {
@@ -762,7 +758,7 @@ impl<D: Dim> World<D> {
         for s in 0..n {
             self.advance(s + 1 < n)?;
         }
-        debug_assert!(self.pending.is_none());
+        debug_assert!(!self.pending);
         Ok(())
     }
 
@@ -782,7 +778,7 @@ impl<D: Dim> World<D> {
                 break;
             }
         }
-        debug_assert!(self.pending.is_none());
+        debug_assert!(!self.pending);
         Ok(done)
     }
 
@@ -842,12 +838,10 @@ impl<D: Dim> World<D> {
         }
     }
 
-    /// Reset accumulated displacements to zero.
+    /// Reset displacements to zero: they count from the balls' present positions.
     pub fn reset_displacements(&mut self) {
-        self.balls
-            .disp
-            .iter_mut()
-            .for_each(|d| *d = D::Vector::ZERO);
+        let b = &mut self.balls;
+        b.disp_origin.clone_from(&b.pos);
     }
 
     /// Unbalanced-force ratios of the last force evaluation, over balls with a free
@@ -1198,6 +1192,50 @@ impl<D: Dim> World<D> {
 mod tests {
     use super::*;
     use crate::math::D3;
+    use glam::DVec3;
+
+    /// Displacements count from the last reset and follow each ball through the reordering
+    /// of list rebuilds: free balls (no contacts, no gravity) at constant velocities have
+    /// moved v t, to within the rounding of their coordinates (1e-12 m for coordinates of
+    /// order 1 m over a hundred steps); a reset makes every displacement exactly zero.
+    #[test]
+    fn displacements_count_from_the_last_reset() {
+        let mut w = World::<D3>::new(ContactTable::uniform(
+            1,
+            crate::contact::ContactModel::linear(1e6, 1e6, 0.5),
+        ));
+        w.timestep = Timestep::Fixed(1e-4);
+        w.skin = 0.001;
+        w.reorder_interval = 1;
+        let mut vel = std::collections::HashMap::new();
+        for k in 0..60 {
+            let p = DVec3::new(0.1 * (k % 8) as f64, 0.1 * (k / 8) as f64, 0.3);
+            // Small balls far apart, which pass each other's rows without touching: the grid
+            // order changes at rebuilds.
+            let id = w.balls.add(p, 0.001, 2500.0, 0);
+            let s = |m: usize| ((k % m) as f64 - 0.5 * m as f64) * 5.0;
+            let v = DVec3::new(s(7), s(5), s(3));
+            w.balls.vel[k] = v;
+            vel.insert(id, v);
+        }
+        let check = |w: &World<D3>, steps: f64| {
+            for i in 0..w.balls.len() {
+                let want = vel[&w.balls.id[i]] * (steps * 1e-4);
+                let got = w.balls.disp(i);
+                assert!((got - want).length() < 1e-12, "ball {i}: {got} vs {want}");
+            }
+        };
+        w.cycle(100).unwrap();
+        check(&w, 100.0);
+        assert!(
+            !w.balls.id.is_sorted() && w.ball_contacts().hist.iter().all(|h| !h.is_active()),
+            "the balls must be reordered, and never touch"
+        );
+        w.reset_displacements();
+        assert!(w.balls.displacements().all(|d| d == DVec3::ZERO));
+        w.cycle(37).unwrap();
+        check(&w, 37.0);
+    }
 
     /// A checkpoint of another layout version is refused with a message that says so, not
     /// misread; a foreign file is refused as such.
@@ -1209,10 +1247,10 @@ mod tests {
         ));
         let mut bytes = w.to_checkpoint();
         assert!(World::<D3>::from_checkpoint(&bytes).is_ok());
-        bytes[CHECKPOINT_MAGIC.len() - 1] = b'1';
+        bytes[CHECKPOINT_MAGIC.len() - 1] = b'2';
         let e = World::<D3>::from_checkpoint(&bytes).err().unwrap();
         assert!(
-            e.contains("layout version 1") && e.contains("version 2"),
+            e.contains("layout version 2") && e.contains("version 3"),
             "{e}"
         );
         let e = World::<D3>::from_checkpoint(b"hello world").err().unwrap();

@@ -108,7 +108,7 @@ pub fn write_vtk<D: Dim>(dir: &Path, stem: &str, s: &Specimen<D>) -> Result<Writ
     let b = &world.balls;
     let pts: Vec<[f64; 3]> = b.pos.iter().map(|p| p.to3()).collect();
     let frag = world.fragments();
-    let disp: Vec<[f64; 3]> = b.disp.iter().map(|d| d.to3()).collect();
+    let disp: Vec<[f64; 3]> = b.displacements().map(|d| d.to3()).collect();
     let ids: Vec<u32> = b.id.clone();
     let path = dir.join(format!("{stem}_balls.vtu"));
     write_vtu_points(

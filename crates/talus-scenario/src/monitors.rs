@@ -133,7 +133,7 @@ pub fn row<D: Dim>(w: &World<D>, ms: &[Monitor]) -> Vec<f64> {
                 r.extend_from_slice(&p[..D::N]);
                 r.extend_from_slice(&v[..D::N]);
                 r.push(w.balls.vel[i].norm());
-                r.push(w.balls.disp[i].norm());
+                r.push(w.balls.disp(i).norm());
             }
             None => r.extend(std::iter::repeat(f64::NAN).take(stride(D::N))),
         }

@@ -74,7 +74,7 @@ pub fn history_row<D: Dim>(w: &World<D>, dir: [f64; 2]) -> [f64; 7] {
         let v = b.vel[i].norm();
         sv += v;
         mv = mv.max(v);
-        sd += b.disp[i].norm();
+        sd += b.disp(i).norm();
     }
     let ke = b.kinetic_energy_translational() + b.kinetic_energy_rotational();
     [

@@ -21,7 +21,7 @@ pub fn write_balls<D: Dim>(
     let b = &w.balls;
     let pts: Vec<[f64; 3]> = b.pos.iter().map(|p| p.to3()).collect();
     let vel: Vec<[f64; 3]> = b.vel.iter().map(|p| p.to3()).collect();
-    let disp: Vec<[f64; 3]> = b.disp.iter().map(|p| p.to3()).collect();
+    let disp: Vec<[f64; 3]> = b.displacements().map(|p| p.to3()).collect();
     let speed: Vec<f64> = b.vel.iter().map(|v| v.norm()).collect();
     let mat: Vec<u32> = b.material.iter().map(|&m| m as u32).collect();
     let grp: Vec<u32> = b.group.iter().map(|&g| g as u32).collect();

@@ -124,8 +124,7 @@ pub fn compute<D: Dim>(
     };
     let b = &w.balls;
     let hd: Vec<f64> = b
-        .disp
-        .iter()
+        .displacements()
         .map(|d| {
             let d = d.to3();
             if three {

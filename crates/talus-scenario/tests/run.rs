@@ -52,7 +52,7 @@ fn build_fills_settles_and_prepares_the_run() {
     assert_eq!(w.time, 0.0);
     assert!(w.balls.vel.iter().all(|v| v.norm() == 0.0), "calm");
     assert!(
-        w.balls.disp.iter().all(|d| d.norm() == 0.0),
+        w.balls.displacements().all(|d| d.norm() == 0.0),
         "displacements reset"
     );
     assert!(w.balls.damp.iter().all(|&a| a == 0.0), "run damping");

@@ -138,7 +138,6 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     let test_finite = !(DRIFT && g.defer);
     let gravity = from_dvec3(p.gravity);
     let kick = _mm256_set1_pd(p.kick);
-    let commit = _mm256_set1_pd(g.commit);
     let (dt, h) = (_mm256_set1_pd(g.drift.0), _mm256_set1_pd(0.5 * g.drift.0));
     for o in 0..len {
         let b = lo + o;
@@ -154,8 +153,6 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
                 _mm256_permute4x64_pd::<0b11_01_00_11>(_mm256_blend_pd::<0b1000>(k1, k0)),
                 _mm256_setzero_pd(),
             );
-            let d = g.disp.get(b) as *mut DVec3;
-            store3(d, _mm256_add_pd(load3(d), _mm256_mul_pd(v, commit)));
             if !(DRIFT && g.defer) {
                 store3(g.pos.get(b), xr);
             }

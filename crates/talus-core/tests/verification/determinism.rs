@@ -200,7 +200,7 @@ fn full_state(w: &World<D3>) -> Vec<u64> {
     let b = &w.balls;
     let mut v = vec![w.state_hash(), w.time.to_bits(), w.steps, w.rebuilds];
     for i in 0..b.len() {
-        for x in [b.pos[i], b.vel[i], b.spin[i], b.disp[i]] {
+        for x in [b.pos[i], b.vel[i], b.spin[i], b.disp(i)] {
             v.extend(x.to_array().map(f64::to_bits));
         }
     }
