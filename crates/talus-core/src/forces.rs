@@ -953,10 +953,10 @@ pub(crate) struct Mirrors<'a, D: Dim> {
     pub unused: Unused,
 }
 
-/// Per-ball constants that every ball has at their neutral value (measured when a chain of
-/// fused cycles begins; nothing changes them inside one). A deferring gather does not read
-/// those arrays: the gather is bound by the bytes it moves per ball, not by its
-/// instructions, and these are 33 of them.
+/// Per-ball constants that every ball has at their neutral value, or that follow from other
+/// numbers the gather holds (measured when a chain of fused cycles begins; nothing changes
+/// them inside one). A deferring gather does not read those arrays: the gather is bound by
+/// the bytes it moves per ball, not by its instructions, and these are 41 of them.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Unused {
     /// Every applied force is +0.0 in each component, bit for bit, so adding a zero register
@@ -966,6 +966,10 @@ pub(crate) struct Unused {
     pub damping: bool,
     /// No ball has a fixed degree of freedom.
     pub fixity: bool,
+    /// Every ball's moment of inertia is that of a solid ball of its mass and radius,
+    /// `D::INERTIA_FACTOR · m · r · r` evaluated left to right, bit for bit, so forming it
+    /// from the mass and radius the gather has at hand gives the same bits.
+    pub solid_inertia: bool,
 }
 
 /// A ball's summed wall force and moment, and its Σ|F| after them (see

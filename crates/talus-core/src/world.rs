@@ -796,6 +796,8 @@ impl<D: Dim> World<D> {
                     .all(|f| (0..D::N).all(|k| f.comp(k).to_bits() == 0)),
                 damping: !b.damp.iter().any(|a| *a > 0.0),
                 fixity: b.fixity.iter().all(|f| *f == 0),
+                solid_inertia: (b.inertia.iter().zip(&b.mass).zip(&b.radius))
+                    .all(|((i, m), r)| i.to_bits() == (D::INERTIA_FACTOR * m * r * r).to_bits()),
             }
         } else {
             Default::default()

@@ -228,7 +228,12 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             md = damped(m, w, c0, c1);
         }
         let mut a = _mm256_div_pd(fd, _mm256_set1_pd(mb));
-        let mut aw = _mm256_div_pd(md, _mm256_set1_pd(ba.inertia[o]));
+        let inertia = if g.unused.solid_inertia {
+            <D3 as crate::math::Dim>::INERTIA_FACTOR * mb * r * r
+        } else {
+            ba.inertia[o]
+        };
+        let mut aw = _mm256_div_pd(md, _mm256_set1_pd(inertia));
         if fix != 0 {
             a = unfixed(a, fix);
             aw = unfixed(aw, fix >> 3);

@@ -224,18 +224,20 @@ fn full_state(w: &World<D3>) -> Vec<u64> {
 }
 
 /// A chain's gather skips the applied forces, damping coefficients and fixities only where
-/// every ball has them neutral: one ball with one of them set is enough to make the chain
-/// read them all, and the chain then gives the bits of single steps (which never skip).
-/// Each of the three is set on one ball of a column that has none of them otherwise.
+/// every ball has them neutral, and the moments of inertia only where every ball's is a
+/// solid ball's: one ball with one of them set is enough to make the chain read them all,
+/// and the chain then gives the bits of single steps (which never skip). Each of the four
+/// is set on one ball of a column that has none of them otherwise.
 #[test]
 fn chains_read_the_constants_one_ball_sets() {
     type Set = fn(&mut World<D3>, usize);
-    let setups: [(&str, Set); 3] = [
+    let setups: [(&str, Set); 4] = [
         ("applied force", |w, i| {
             w.balls.applied_force[i] = DVec3::new(0.0, 0.0, 1.0e-3)
         }),
         ("local damping", |w, i| w.balls.damp[i] = 0.7),
         ("fixity", |w, i| w.balls.fixity[i] = 0b001),
+        ("moment of inertia", |w, i| w.balls.inertia[i] *= 1.5),
     ];
     for (what, set) in setups {
         let make = || {
