@@ -434,36 +434,72 @@ impl<D: Dim> BallContacts<D> {
         }
     }
 
+    /// The pair index of the ball lists (`start`) and the slots of the pairs that reach into
+    /// a later force block (`xslot`, `xstart`, `out`). Chunks of pairs run in parallel: the
+    /// list is sorted by first ball, so the balls whose first pair lies in a chunk are that
+    /// chunk's to write, and each chunk lists its cross-block pairs; only those (about a
+    /// fifth of the pairs in a packing) are then counted and numbered in pair order.
     fn build_csr(&mut self, nballs: usize) {
-        let mut istart = vec![0u32; nballs + 1];
-        let mut xstart = vec![0u32; nballs + 1];
+        let np = self.i.len();
         let fb = force_block(nballs);
-        // Pair (i, j), i < j, reaches into a later block when j lies past the end of i's
-        // block (found without a division per pair: the list is sorted by i).
-        let block_end = |i: u32| ((i as usize / fb + 1) * fb).min(u32::MAX as usize) as u32;
-        let mut end = 0u32;
-        for (&i, &j) in self.i.iter().zip(&self.j) {
-            istart[i as usize + 1] += 1;
-            if i >= end {
-                end = block_end(i);
-            }
-            xstart[j as usize + 1] += (j >= end) as u32;
+        const CHUNK: usize = 16384;
+        let ci = &self.i;
+        let cj = &self.j;
+        assert_eq!(cj.len(), np);
+        // Chunk c writes start[b] for the balls b in (i[k0 − 1], i[k1 − 1]]: the first pair
+        // of each lies in the chunk.
+        let first_ball = |k: usize| if k == 0 { 0 } else { ci[k - 1] as usize + 1 };
+        let bounds: Vec<(usize, usize)> = (0..np.div_ceil(CHUNK))
+            .map(|c| (c * CHUNK, ((c + 1) * CHUNK).min(np)))
+            .collect();
+        let mut istart = vec![0u32; nballs + 1];
+        let last = first_ball(np);
+        let mut parts = Vec::with_capacity(bounds.len());
+        let mut rest = &mut istart[..last];
+        for &(k0, k1) in &bounds {
+            let (part, tail) =
+                std::mem::take(&mut rest).split_at_mut(first_ball(k1) - first_ball(k0));
+            parts.push((k0, k1, part));
+            rest = tail;
+        }
+        let cross: Vec<Vec<(u32, u32)>> = parts
+            .into_par_iter()
+            .map(|(k0, k1, part)| {
+                let base = first_ball(k0);
+                let mut b = base;
+                let mut cross = Vec::new();
+                let mut end = 0u32;
+                for k in k0..k1 {
+                    let (i, j) = (ci[k], cj[k]);
+                    while b <= i as usize {
+                        part[b - base] = k as u32;
+                        b += 1;
+                    }
+                    // Pair (i, j), i < j, reaches into a later block when j lies past the end
+                    // of i's block (found without a division per pair: the list is sorted).
+                    if i >= end {
+                        end = ((i as usize / fb + 1) * fb).min(u32::MAX as usize) as u32;
+                    }
+                    if j >= end {
+                        cross.push((k as u32, j));
+                    }
+                }
+                cross
+            })
+            .collect();
+        istart[last..].fill(np as u32);
+        let mut xstart = vec![0u32; nballs + 1];
+        for &(_, j) in cross.iter().flatten() {
+            xstart[j as usize + 1] += 1;
         }
         for b in 0..nballs {
-            istart[b + 1] += istart[b];
             xstart[b + 1] += xstart[b];
         }
         let mut fill = xstart.clone();
-        let mut xslot = vec![u32::MAX; self.i.len()];
-        let mut end = 0u32;
-        for (k, (&i, &j)) in self.i.iter().zip(&self.j).enumerate() {
-            if i >= end {
-                end = block_end(i);
-            }
-            if j >= end {
-                xslot[k] = fill[j as usize];
-                fill[j as usize] += 1;
-            }
+        let mut xslot = vec![u32::MAX; np];
+        for &(k, j) in cross.iter().flatten() {
+            xslot[k as usize] = fill[j as usize];
+            fill[j as usize] += 1;
         }
         self.out = vec![PairForce::default(); xstart[nballs] as usize];
         self.xslot = xslot;
@@ -744,6 +780,70 @@ mod tests {
             crate::contact::law::NO_BOND,
             "a new pair starts fresh"
         );
+    }
+
+    /// The parallel index of the lists equals a plain serial count: random sorted lists
+    /// over several chunks and force blocks, with balls that have no pairs at the start, in
+    /// the middle and at the end, and an empty list.
+    #[test]
+    fn ball_index_and_slots_match_a_serial_count() {
+        let mut s = 5u64;
+        let mut rnd = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        for (n, count) in [
+            (50_000u32, 120_000usize),
+            (3000, 9000),
+            (10, 0),
+            (40_000, 5),
+        ] {
+            let mut v: Vec<(u32, u32)> = (0..count)
+                .map(|_| {
+                    let i = 7 + (rnd() % (n as u64 - 20)) as u32;
+                    (i, (i + 1 + (rnd() % 3000) as u32).min(n - 5))
+                })
+                .filter(|p| p.0 < p.1 && !(20_000..20_100).contains(&p.0))
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            let mut c = BallContacts::<D3> {
+                i: v.iter().map(|p| p.0).collect(),
+                j: v.iter().map(|p| p.1).collect(),
+                ..Default::default()
+            };
+            c.build_csr(n as usize);
+            let nb = n as usize;
+            let fb = force_block(nb);
+            let mut start = vec![0u32; nb + 1];
+            let mut xstart = vec![0u32; nb + 1];
+            for &(i, j) in &v {
+                start[i as usize + 1] += 1;
+                xstart[j as usize + 1] += (j as usize / fb > i as usize / fb) as u32;
+            }
+            for b in 0..nb {
+                start[b + 1] += start[b];
+                xstart[b + 1] += xstart[b];
+            }
+            let mut fill = xstart.clone();
+            let xslot: Vec<u32> = v
+                .iter()
+                .map(|&(i, j)| {
+                    if j as usize / fb > i as usize / fb {
+                        fill[j as usize] += 1;
+                        fill[j as usize] - 1
+                    } else {
+                        u32::MAX
+                    }
+                })
+                .collect();
+            assert_eq!(c.start, start, "{n} balls, {} pairs", v.len());
+            assert_eq!(c.xstart, xstart);
+            assert_eq!(c.xslot, xslot);
+            assert_eq!(c.out.len(), xstart[nb] as usize);
+        }
     }
 
     #[test]
