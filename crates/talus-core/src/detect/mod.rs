@@ -264,7 +264,7 @@ impl<D: Dim> BallContacts<D> {
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
         self.free_derived();
-        self.keep_only_history();
+        let compact = self.keep_only_history();
         // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls,
         // each range into its own part of the new lists, in range order, which is the serial
         // merge's result. A first walk counts each range's pairs, so that the parts can be
@@ -289,16 +289,32 @@ impl<D: Dim> BallContacts<D> {
             (&pairs[n0..n1], o0..o1)
         };
         let this = &*self;
-        let lens: Vec<usize> = (0..nr)
+        let (lens, carried): (Vec<usize>, Vec<usize>) = (0..nr)
             .into_par_iter()
             .map(|r| {
                 let (new, old) = range(r);
-                let mut len = 0;
-                this.merge_walk(new, old, |_, _, _| len += 1);
-                len
+                let (mut len, mut carried) = (0, 0);
+                this.merge_walk(new, old, |_, _, from| {
+                    len += 1;
+                    carried += from.is_some() as usize;
+                });
+                (len, carried)
             })
-            .collect();
+            .unzip();
         let total: usize = lens.iter().sum();
+        if compact && carried.iter().sum::<usize>() == self.i.len() {
+            // Every old pair carries into the new list (the usual case: the old list holds
+            // only touching and bonded pairs, and a touching pair is a candidate).
+            self.merge_in_place(&pairs, total);
+            drop(pairs);
+            self.build_csr(nballs);
+            return;
+        }
+        for v in [&mut self.i, &mut self.j] {
+            v.shrink_to_fit();
+        }
+        self.hist.shrink_to_fit();
+        let this = &*self;
         let dense = !self.extra.is_empty();
         let mut ni = vec![0u32; total];
         let mut nj = vec![0u32; total];
@@ -364,11 +380,11 @@ impl<D: Dim> BallContacts<D> {
 
     /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
     /// sliding or bonded ones), when no pair stores a cold record: the merge gives every
-    /// other new pair the default anyway, and the full old list need not be held beside the
-    /// new one (the memory peak of a rebuild). Order is kept.
-    fn keep_only_history(&mut self) {
+    /// other new pair the default anyway. Order is kept, and so is the lists' memory, which
+    /// [`BallContacts::merge_in_place`] writes the new list into. Returns whether it shrank.
+    fn keep_only_history(&mut self) -> bool {
         if !self.extra.is_empty() {
-            return;
+            return false;
         }
         let mut w = 0;
         for k in 0..self.i.len() {
@@ -379,12 +395,62 @@ impl<D: Dim> BallContacts<D> {
                 w += 1;
             }
         }
-        for v in [&mut self.i, &mut self.j] {
-            v.truncate(w);
-            v.shrink_to_fit();
-        }
+        self.i.truncate(w);
+        self.j.truncate(w);
         self.hist.truncate(w);
-        self.hist.shrink_to_fit();
+        true
+    }
+
+    /// The merge of [`BallContacts::merge_walk`] written into the old lists' own memory,
+    /// from the back, where every old pair carries into the new list (`total` pairs). The
+    /// old pairs still to be read then lie before the slot being written (as many new pairs
+    /// are still to come as old ones, or more), so none is overwritten before it is read.
+    /// This holds a rebuild's lists once instead of twice, and writes pages that are
+    /// already the process's rather than fresh ones (each costs a page fault).
+    fn merge_in_place(&mut self, pairs: &[(u32, u32)], total: usize) {
+        let mut o = self.i.len();
+        assert!(total >= o);
+        self.i.resize(total, 0);
+        self.j.resize(total, 0);
+        self.hist.resize(total, ContactHistory::default());
+        let mut state = vec![0u8; total];
+        let (ci, cj, ch) = (&mut self.i[..], &mut self.j[..], &mut self.hist[..]);
+        let mut w = total;
+        let mut put = |w: usize,
+                       ci: &mut [u32],
+                       cj: &mut [u32],
+                       ch: &mut [ContactHistory<D>],
+                       p: (u32, u32),
+                       h: ContactHistory<D>| {
+            (ci[w], cj[w], ch[w]) = (p.0, p.1, h);
+            state[w] = if h.is_fresh() { 0 } else { STATE_HIST };
+        };
+        for &(i, j) in pairs.iter().rev() {
+            let key = pair_key(i, j);
+            // Old pairs after this candidate that are candidates no more: bonded ones, kept.
+            while o > 0 && pair_key(ci[o - 1], cj[o - 1]) > key {
+                o -= 1;
+                w -= 1;
+                let (p, h) = ((ci[o], cj[o]), ch[o]);
+                put(w, ci, cj, ch, p, h);
+            }
+            w -= 1;
+            if o > 0 && pair_key(ci[o - 1], cj[o - 1]) == key {
+                o -= 1;
+                let h = ch[o];
+                put(w, ci, cj, ch, (i, j), h);
+            } else {
+                put(w, ci, cj, ch, (i, j), ContactHistory::default());
+            }
+        }
+        while o > 0 {
+            o -= 1;
+            w -= 1;
+            let (p, h) = ((ci[o], cj[o]), ch[o]);
+            put(w, ci, cj, ch, p, h);
+        }
+        assert_eq!(w, 0, "the new list fills its {total} slots");
+        self.state = state;
     }
 
     /// Walk new candidate pairs and the old pairs `old` (both sorted, covering the same range
@@ -844,6 +910,82 @@ mod tests {
             assert_eq!(c.xslot, xslot);
             assert_eq!(c.out.len(), xstart[nb] as usize);
         }
+    }
+
+    /// The usual rebuild, where every old pair with a history is a candidate again or bonded,
+    /// merges into the old lists' memory: the same list, histories and pair states as the
+    /// merge into new lists (the old lists' own memory is kept, and the new list's pairs
+    /// lie where their old ones did or after).
+    #[test]
+    fn rebuild_in_place_matches_the_merge_into_new_lists() {
+        use crate::contact::law::{ACTIVE, BONDED};
+        let n = 20_000u32;
+        let mut s = 41u64;
+        let mut rnd = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        let mut list = |count: usize| {
+            let mut v: Vec<(u32, u32)> = (0..count)
+                .map(|_| {
+                    let i = (rnd() % (n as u64 - 1)) as u32;
+                    (i, (i + 1 + (rnd() % 40) as u32).min(n - 1))
+                })
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let (old, new) = (list(60_000), list(60_000));
+        let newset: std::collections::HashSet<_> = new.iter().copied().collect();
+        let make = |in_place: bool| {
+            let mut c = BallContacts::<D3>::default();
+            c.rebuild(old.clone(), n as usize);
+            let outside = (0..c.len())
+                .find(|&k| k % 11 != 0 && !newset.contains(&(c.i[k], c.j[k])))
+                .expect("an old pair that is not a candidate");
+            for k in 0..c.len() {
+                let p = (c.i[k], c.j[k]);
+                // Touching pairs are candidates again; bonded ones may be anything. Without
+                // `in_place`, one touching pair is not a candidate: the merge into new lists.
+                let touching = newset.contains(&p) && k % 3 != 0;
+                let bonded = k % 11 == 0;
+                let stray = !in_place && k == outside;
+                if touching || bonded || stray {
+                    c.hist[k] = ContactHistory {
+                        fs: DVec3::new(k as f64, -1.0, 0.5),
+                        flags: ACTIVE | if bonded { BONDED } else { 0 },
+                    };
+                }
+            }
+            let kept_old = old.len();
+            c.rebuild(new.clone(), n as usize);
+            (c, kept_old)
+        };
+        let (a, cap) = make(true);
+        assert!(a.hist.capacity() >= cap, "the old lists' memory is reused");
+        let (b, _) = make(false);
+        // b carries one stray old pair fewer (dropped), otherwise the same.
+        let key = |c: &BallContacts<D3>, k: usize| (c.i[k], c.j[k]);
+        let row = |c: &BallContacts<D3>, k: usize| {
+            let h = c.hist[k];
+            (
+                key(c, k),
+                h.fs.to_array().map(f64::to_bits),
+                h.flags,
+                c.state[k],
+            )
+        };
+        let bl: Vec<_> = (0..b.len()).map(|k| row(&b, k)).collect();
+        let al: Vec<_> = (0..a.len()).map(|k| row(&a, k)).collect();
+        assert_eq!(al, bl);
+        assert!(a.hist.iter().filter(|h| h.is_bonded()).count() > 500);
+        assert!(al.windows(2).all(|w| w[0].0 < w[1].0));
+        assert!(al.iter().all(|r| (r.3 == STATE_HIST) == (r.2 != 0)));
+        assert_eq!(a.start, b.start);
+        assert_eq!((&a.xstart, &a.xslot), (&b.xstart, &b.xslot));
     }
 
     #[test]
