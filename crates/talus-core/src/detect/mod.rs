@@ -912,6 +912,25 @@ mod tests {
         }
     }
 
+    /// About `count` distinct pairs (i, j), i < j < n, with j at most 40 after i, sorted.
+    fn random_pairs(s: &mut u64, n: u32, count: usize) -> Vec<(u32, u32)> {
+        let mut rnd = || {
+            *s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            *s >> 33
+        };
+        let mut v: Vec<(u32, u32)> = (0..count)
+            .map(|_| {
+                let i = (rnd() % (n as u64 - 1)) as u32;
+                (i, (i + 1 + (rnd() % 40) as u32).min(n - 1))
+            })
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
     /// The usual rebuild, where every old pair with a history is a candidate again or bonded,
     /// merges into the old lists' memory: the same list, histories and pair states as the
     /// merge into new lists (the old lists' own memory is kept, and the new list's pairs
@@ -921,24 +940,10 @@ mod tests {
         use crate::contact::law::{ACTIVE, BONDED};
         let n = 20_000u32;
         let mut s = 41u64;
-        let mut rnd = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s >> 33
-        };
-        let mut list = |count: usize| {
-            let mut v: Vec<(u32, u32)> = (0..count)
-                .map(|_| {
-                    let i = (rnd() % (n as u64 - 1)) as u32;
-                    (i, (i + 1 + (rnd() % 40) as u32).min(n - 1))
-                })
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        };
-        let (old, new) = (list(60_000), list(60_000));
+        let (old, new) = (
+            random_pairs(&mut s, n, 60_000),
+            random_pairs(&mut s, n, 60_000),
+        );
         let newset: std::collections::HashSet<_> = new.iter().copied().collect();
         let make = |in_place: bool| {
             let mut c = BallContacts::<D3>::default();
@@ -994,26 +999,8 @@ mod tests {
         use std::collections::HashMap;
         let n = 20_000u32;
         let mut s = 99u64;
-        let mut rnd = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s >> 33
-        };
-        let mut list = |count: usize| {
-            let mut v: Vec<(u32, u32)> = (0..count)
-                .map(|_| {
-                    let i = (rnd() % (n as u64 - 1)) as u32;
-                    (i, i + 1 + (rnd() % 40) as u32 % (n - i - 1).max(1))
-                })
-                .filter(|p| p.1 < n)
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        };
-        let old = list(60_000);
-        let new = list(60_000);
+        let old = random_pairs(&mut s, n, 60_000);
+        let new = random_pairs(&mut s, n, 60_000);
         let mut c = BallContacts::<D3>::default();
         c.rebuild(old.clone(), n as usize);
         let mut want: HashMap<(u32, u32), ContactHistory<D3>> = HashMap::new();
