@@ -1061,6 +1061,18 @@ pub(crate) struct Gathered {
 }
 
 impl Gathered {
+    /// The report of a loop that measures neither the bounds nor the speeds.
+    #[inline(always)]
+    fn of_plain((watch, bad, max_d2): (OverlapWatch, Option<usize>, f64)) -> Gathered {
+        Gathered {
+            watch,
+            bad,
+            max_d2,
+            bounded: false,
+            max_v2: 0.0,
+        }
+    }
+
     /// Two blocks' reports as one: NaNs are ignored by the maxima, as in the loops.
     fn join(self, o: Gathered) -> Gathered {
         Gathered {
@@ -1156,14 +1168,7 @@ unsafe fn gather_plain<D: Dim, const E: bool, const M: bool, const C: bool, cons
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
 ) -> Gathered {
-    let (watch, bad, max_d2) = gather_block::<D, E, M, C, R>(g, range);
-    Gathered {
-        watch,
-        bad,
-        max_d2,
-        bounded: false,
-        max_v2: 0.0,
-    }
+    Gathered::of_plain(gather_block::<D, E, M, C, R>(g, range))
 }
 
 /// [`gather_block`] compiled with AVX2's three-operand instructions and wider registers: the
@@ -1178,14 +1183,7 @@ unsafe fn gather_avx2<D: Dim, const E: bool, const M: bool, const C: bool, const
     g: &GatherViews<'_, D>,
     range: std::ops::Range<usize>,
 ) -> Gathered {
-    let (watch, bad, max_d2) = gather_block::<D, E, M, C, R>(g, range);
-    Gathered {
-        watch,
-        bad,
-        max_d2,
-        bounded: false,
-        max_v2: 0.0,
-    }
+    Gathered::of_plain(gather_block::<D, E, M, C, R>(g, range))
 }
 
 /// The arrays a gather loop reads per ball, cut to its range, so that their bound checks
