@@ -4,6 +4,8 @@
 //! cell's balls start, built by a counting sort, so that finding a row of cells is one lookup
 //! instead of a binary search; the ball order is the same either way.
 
+use rayon::prelude::*;
+
 const BITS: u32 = 21;
 const MAXC: i64 = (1 << BITS) - 1;
 
@@ -46,14 +48,25 @@ const DENSE_CELLS_PER_BALL: usize = 8;
 impl BallGrid {
     /// Grid of cell size `cell` over the given ball centres (padded to three components).
     pub fn build(pos: &[[f64; 3]], cell: f64, dim: usize) -> Self {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in pos {
+        // The box of the centres (the minimum and maximum are exact, in any order).
+        let boxed = |(mut lo, mut hi): ([f64; 3], [f64; 3]), p: &[f64; 3]| {
             for i in 0..dim {
-                lo[i] = lo[i].min(p[i]);
-                hi[i] = hi[i].max(p[i]);
+                lo[i] = f64::min(lo[i], p[i]);
+                hi[i] = f64::max(hi[i], p[i]);
             }
-        }
+            (lo, hi)
+        };
+        let empty = || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let (lo, hi) = pos.par_iter().with_min_len(4096).fold(empty, boxed).reduce(
+            empty,
+            |(mut lo, mut hi), (l, h)| {
+                for i in 0..dim {
+                    lo[i] = f64::min(lo[i], l[i]);
+                    hi[i] = f64::max(hi[i], h[i]);
+                }
+                (lo, hi)
+            },
+        );
         let mut cell = cell.max(1e-12);
         while (0..dim).any(|i| (hi[i] - lo[i]) / cell >= (MAXC - 2) as f64) {
             cell *= 2.0;
@@ -106,7 +119,11 @@ impl BallGrid {
             }
             (c[0] + n[0] * (c[1] + n[1] * c[2])) as usize
         };
-        let ids: Vec<u32> = pos.iter().map(|p| id(p) as u32).collect();
+        let ids: Vec<u32> = pos
+            .par_iter()
+            .with_min_len(4096)
+            .map(|p| id(p) as u32)
+            .collect();
         let mut start = vec![0u32; ncells + 1];
         for &c in &ids {
             start[c as usize + 1] += 1;

@@ -9,6 +9,7 @@ use crate::math::{Dim, Vector};
 use crate::walls::Wall;
 use grid::BallGrid;
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// Per-pair output of the force pass for the second ball of the pair (read by the per-ball
 /// gather; the first ball accumulates its share during the pass itself).
@@ -101,7 +102,10 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
         return vec![];
     }
     let rmax = radius.iter().cloned().fold(0.0, f64::max);
-    let p3: Vec<[f64; 3]> = pos.iter().map(|p| p.to3()).collect();
+    let p3: Cow<[[f64; 3]]> = match rows_of_three::<D>(pos) {
+        Some(rows) => Cow::Borrowed(rows),
+        None => Cow::Owned(pos.par_iter().map(|p| p.to3()).collect()),
+    };
     // Cells a hair wider than the longest reach, so that rounding in the binning cannot
     // put two balls within reach two cells apart.
     let grid = BallGrid::build(&p3, (2.0 * rmax + skin) * (1.0 + 1e-9), D::N);
@@ -111,6 +115,19 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
         (false, 3) => full_stencil_pairs::<3>(&grid, &p3, radius, skin),
         (false, _) => full_stencil_pairs::<2>(&grid, &p3, radius, skin),
     }
+}
+
+/// The centres as rows of three numbers, without a copy where they are that already (3D):
+/// a rebuild's fresh pages cost more than its copies.
+fn rows_of_three<D: Dim>(pos: &[D::Vector]) -> Option<&[[f64; 3]]> {
+    const _: () = assert!(
+        std::mem::size_of::<glam::DVec3>() == 24 && std::mem::align_of::<glam::DVec3>() == 8
+    );
+    (std::any::TypeId::of::<D::Vector>() == std::any::TypeId::of::<glam::DVec3>()).then(|| {
+        // SAFETY: `DVec3` is `repr(C)` with fields x, y, z of f64 (24 bytes, asserted
+        // above), the layout of `[f64; 3]`.
+        unsafe { std::slice::from_raw_parts(pos.as_ptr() as *const [f64; 3], pos.len()) }
+    })
 }
 
 /// The pair test of both searches, the same bits whichever ball comes first:
@@ -133,7 +150,7 @@ fn within_reach<const DIM: usize>(d: [f64; 3], ra: f64, rb: f64, skin: f64) -> b
 /// ball with a counting sort and by second ball within each first ball.
 fn half_stencil_pairs<const DIM: usize>(
     grid: &BallGrid,
-    p3: Vec<[f64; 3]>,
+    p3: Cow<[[f64; 3]]>,
     radius: &[f64],
     skin: f64,
 ) -> Vec<(u32, u32)> {
@@ -141,7 +158,8 @@ fn half_stencil_pairs<const DIM: usize>(
     let order = &grid.order;
     // Centre and radius of each ball in table order, as rows of four.
     let rows: Vec<[f64; 4]> = order
-        .iter()
+        .par_iter()
+        .with_min_len(4096)
         .map(|&b| {
             let p = p3[b as usize];
             [p[0], p[1], p[2], radius[b as usize]]
