@@ -283,10 +283,11 @@ impl<D: Dim> BallContacts<D> {
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
         self.free_derived();
         let compact = self.keep_only_history();
-        // Both lists are sorted by (i, j): merge them in parallel over ranges of first balls,
-        // each range into its own part of the new lists, in range order, which is the serial
-        // merge's result. A first walk counts each range's pairs, so that the parts can be
-        // cut before the second walk writes them (and the new lists are held once).
+        // Both lists are sorted by (i, j). A first walk over each range of first balls counts
+        // its new pairs and the old ones that carry over. Where every old pair carries over,
+        // the new list is merged into the old lists' memory (`merge_in_place`). Otherwise the
+        // ranges merge in parallel, each into its own part of new lists, in range order (the
+        // serial merge's result), cut by the counts so that the new lists are held once.
         const RANGE: usize = 4096;
         let nr = nballs.div_ceil(RANGE).max(1);
         let cuts: Vec<(usize, usize)> = (0..=nr)
@@ -328,6 +329,7 @@ impl<D: Dim> BallContacts<D> {
             self.build_csr(nballs);
             return;
         }
+        // The shrunk old lists give their spare memory back before the new ones are made.
         for v in [&mut self.i, &mut self.j] {
             v.shrink_to_fit();
         }
