@@ -1056,7 +1056,8 @@ pub(crate) struct Gathered {
     /// (only the gather for spheres measures them; false elsewhere).
     pub bounded: bool,
     /// The largest squared half-step velocity of the next drift (only the gather for
-    /// spheres measures it, for [`crate::world`]'s travel bound; 0 elsewhere).
+    /// spheres measures it, when given no reference positions, for [`crate::world`]'s
+    /// travel bound; 0 elsewhere).
     pub max_v2: f64,
 }
 

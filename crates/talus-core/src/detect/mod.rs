@@ -992,7 +992,7 @@ mod tests {
         let (a, cap) = make(true);
         assert!(a.hist.capacity() >= cap, "the old lists' memory is reused");
         let (b, _) = make(false);
-        // b carries one stray old pair fewer (dropped), otherwise the same.
+        // b's stray old pair is dropped by the merge into new lists, so both lists agree.
         let key = |c: &BallContacts<D3>, k: usize| (c.i[k], c.j[k]);
         let row = |c: &BallContacts<D3>, k: usize| {
             let h = c.hist[k];

@@ -268,11 +268,13 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             let kp = g.kin.get(b) as *mut Kin<D3> as *mut f64;
             _mm256_store_pd(kp, k0);
             _mm256_store_pd(kp.add(4), k1);
+            // The displacement where it is measured, else the speed that extends its bound.
             if have_ref {
                 let d2 = norm2(_mm256_sub_pd(xn, load3(&ba.refp[o])));
                 max_d2 = _mm_max_sd(_mm_set_sd(d2), max_d2);
+            } else {
+                max_v2 = _mm_max_sd(_mm_set_sd(norm2(vh)), max_v2);
             }
-            max_v2 = _mm_max_sd(_mm_set_sd(norm2(vh)), max_v2);
             // What the next gather's promise needs of this ball (see `BOUND`). (A sum, not a
             // maximum, so that a NaN carries over.)
             let abs = |x: V| _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
