@@ -15,6 +15,7 @@ use std::borrow::Cow;
 /// gather; the first ball accumulates its share during the pass itself).
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
+#[repr(C)]
 pub struct PairForce<D: Dim> {
     /// Force on ball j (ball i receives −f) [N].
     pub f: D::Vector,

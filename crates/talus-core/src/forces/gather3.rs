@@ -31,10 +31,42 @@ unsafe fn load3(p: *const DVec3) -> V {
     _mm256_maskload_pd(p as *const f64, xyz())
 }
 
-/// A 3-vector to its 24 bytes.
+/// [`load3`] by a plain load of 32 bytes where `room`: the 8 bytes after the vector are
+/// initialised and not written by another task meanwhile. (A masked load costs a few times
+/// a plain one on some processors.)
+#[inline(always)]
+unsafe fn load3_in(p: *const DVec3, room: bool) -> V {
+    if room {
+        _mm256_blend_pd::<0b1000>(_mm256_loadu_pd(p as *const f64), _mm256_setzero_pd())
+    } else {
+        load3(p)
+    }
+}
+
+// A slot's force and torque lie side by side (`PairForce` is `repr(C)`).
+const _: () = assert!(
+    std::mem::offset_of!(crate::detect::PairForce<D3>, tj) == 24
+        && std::mem::size_of::<crate::detect::PairForce<D3>>() == 48
+);
+
+/// The second 3-vector of a pair of them (`p` points to the first), by a plain load of the
+/// 32 bytes that end with it.
+#[inline(always)]
+unsafe fn load3_second(p: *const [DVec3; 2]) -> V {
+    let t = _mm256_loadu_pd((p as *const f64).add(2));
+    _mm256_blend_pd::<0b1000>(
+        _mm256_permute4x64_pd::<0b00_11_10_01>(t),
+        _mm256_setzero_pd(),
+    )
+}
+
+/// A 3-vector to its 24 bytes, by a 16-byte and an 8-byte store (a masked store costs
+/// several plain ones on some processors).
 #[inline(always)]
 unsafe fn store3(p: *mut DVec3, v: V) {
-    _mm256_maskstore_pd(p as *mut f64, xyz(), v)
+    let p = p as *mut f64;
+    _mm_storeu_pd(p, _mm256_castpd256_pd128(v));
+    _mm_store_sd(p.add(2), _mm256_extractf128_pd::<1>(v));
 }
 
 #[inline(always)]
@@ -141,6 +173,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     let (dt, h) = (_mm256_set1_pd(g.drift.0), _mm256_set1_pd(0.5 * g.drift.0));
     for o in 0..len {
         let b = lo + o;
+        // The next ball's numbers are this task's too, but for the last one.
+        let room = o + 1 < len;
         // SAFETY (all accesses through the views): index b belongs to this task.
         // As the scalar loop: with `COMMIT`, the ball arrays take the drift the copies hold.
         let (x, v, w, r, mb, rest) = if COMMIT {
@@ -164,22 +198,23 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             let r = g.xr.get(b).1;
             (x, v, w, r, g.kin.get(b).mass, k1)
         } else {
-            let x = load3(g.pos.get(b));
-            let v = load3(g.vel.get(b));
-            let w = load3(g.spin.get(b));
+            let x = load3_in(g.pos.get(b), room);
+            let v = load3_in(g.vel.get(b), room);
+            let w = load3_in(g.spin.get(b), room);
             let rest = _mm256_setr_pd(0.0, 0.0, ba.mass[o], f64::from_bits(ba.material[o] as u64));
             (x, v, w, ba.radius[o], ba.mass[o], rest)
         };
-        let mut f = load3(g.force.get(b));
-        let mut m = load3(g.moment.get(b));
+        let mut f = load3_in(g.force.get(b), room);
+        let mut m = load3_in(g.moment.get(b), room);
         let mut mag = if MAG { *g.mag.get(b) } else { 0.0 };
         // Shares from pairs whose first ball lies in an earlier block, in pair order.
         for q in ba.xstart[o] as usize..ba.xstart[o + 1] as usize {
             // SAFETY: q < ba.xstart[len] <= out.len() (asserted above; xstart rises).
             let s = out.get_unchecked(q);
-            let sf = load3(&s.f);
+            // (A slot's two vectors lie in it side by side.)
+            let sf = load3_in(&s.f, true);
             f = _mm256_add_pd(f, sf);
-            m = _mm256_add_pd(m, load3(&s.tj));
+            m = _mm256_add_pd(m, load3_second(s as *const _ as *const [DVec3; 2]));
             if MAG {
                 mag += norm2(sf).sqrt();
             }
@@ -270,7 +305,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             _mm256_store_pd(kp.add(4), k1);
             // The displacement where it is measured, else the speed that extends its bound.
             if have_ref {
-                let d2 = norm2(_mm256_sub_pd(xn, load3(&ba.refp[o])));
+                let d2 = norm2(_mm256_sub_pd(xn, load3_in(&ba.refp[o], room)));
                 max_d2 = _mm_max_sd(_mm_set_sd(d2), max_d2);
             } else {
                 max_v2 = _mm_max_sd(_mm_set_sd(norm2(vh)), max_v2);

@@ -137,7 +137,13 @@ const STAGE_BALLS: usize = 64;
 const _: () = assert!(
     std::mem::size_of::<(DVec3, f64)>() == 32 && std::mem::offset_of!((DVec3, f64), 1) == 24
 );
-const _: () = assert!(std::mem::offset_of!(ContactHistory<D3>, fs) == 0);
+const _: () = assert!(
+    std::mem::offset_of!(ContactHistory<D3>, fs) == 0
+        && std::mem::offset_of!(ContactHistory<D3>, flags) == 24
+        && std::mem::size_of::<ContactHistory<D3>>() == 32
+);
+// (x86-64 is little-endian: the kernel writes a history's flags as the low byte of a 64-bit
+// lane, which is the byte at offset 24.)
 
 thread_local! {
     static STAGE: std::cell::RefCell<Stage> = std::cell::RefCell::new(Stage::default());
@@ -854,12 +860,19 @@ unsafe fn group<const MAG: bool>(
     s.group_mut(q).over = over as u8;
     // The new histories, all four lanes: a padding lane repeats the last contact, whose
     // inputs were all read above, so it writes the same numbers to the same history again.
-    let rows = transpose(fs.x, fs.y, fs.z, zero);
-    let slid = _mm256_movemask_pd(sliding);
+    // Each record whole, by one plain store: the shear force, then the flags in the low
+    // byte of the fourth number (little-endian) and zeros in the record's padding.
+    let kept = |l: usize| (ACTIVE | (old_flags[l] & BONDED)) as i64;
+    let flags = _mm256_or_si256(
+        _mm256_setr_epi64x(kept(0), kept(1), kept(2), kept(3)),
+        _mm256_and_si256(
+            _mm256_castpd_si256(sliding),
+            _mm256_set1_epi64x(SLIDING as i64),
+        ),
+    );
+    let rows = transpose(fs.x, fs.y, fs.z, _mm256_castsi256_pd(flags));
     for l in 0..4 {
-        _mm256_maskstore_pd(hist.add(bk[l]) as *mut f64, three, rows[l]);
-        let sl = ((slid >> l) & 1) as u8 * SLIDING;
-        (*hist.add(bk[l])).flags = ACTIVE | sl | (old_flags[l] & BONDED);
+        _mm256_storeu_pd(hist.add(bk[l]) as *mut f64, rows[l]);
     }
     // |fx| + |fy| + |fz|: a NaN or an infinity carries over. (The torques are the force
     // times lever arms no longer than the distance of the centres, so bounded with it.)
