@@ -3,6 +3,8 @@
 //! rebuilds by merging the sorted old and new lists.
 
 pub mod grid;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod search4;
 
 use crate::contact::{ContactExtra, ContactHistory};
 use crate::math::{Dim, Vector};
@@ -111,8 +113,8 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     // put two balls within reach two cells apart.
     let grid = BallGrid::build(&p3, (2.0 * rmax + skin) * (1.0 + 1e-9), D::N);
     match (grid.is_dense(), D::N) {
-        (true, 3) => half_stencil_pairs::<3>(&grid, p3, radius, skin),
-        (true, _) => half_stencil_pairs::<2>(&grid, p3, radius, skin),
+        (true, 3) => half_stencil_pairs::<3>(&grid, p3, radius, skin, four_lanes()),
+        (true, _) => half_stencil_pairs::<2>(&grid, p3, radius, skin, four_lanes()),
         (false, 3) => full_stencil_pairs::<3>(&grid, &p3, radius, skin),
         (false, _) => full_stencil_pairs::<2>(&grid, &p3, radius, skin),
     }
@@ -145,6 +147,22 @@ fn within_reach<const DIM: usize>(d: [f64; 3], ra: f64, rb: f64, skin: f64) -> b
     d2 < r * r
 }
 
+/// Whether the half-stencil search tests four candidates at a time ([`search4`]).
+fn four_lanes() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return search4::available();
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// The first room for the pairs that a chunk of `balls` balls finds: eight per ball (a dense
+/// packing has four or five), and below the allocator's threshold for a fresh mapping at
+/// 1024 balls, so that the memory is reused from one rebuild to the next rather than
+/// faulted in anew.
+fn found_room(balls: usize) -> usize {
+    8 * balls + 16
+}
+
 /// The search over the dense cell table: each ball tests only the balls after it in the half
 /// stencil ([`BallGrid::forward_ranges`]), reading centres and radii copied in table order
 /// (one contiguous run per row of cells). Pairs come out as found, then are sorted by first
@@ -154,28 +172,43 @@ fn half_stencil_pairs<const DIM: usize>(
     p3: Cow<[[f64; 3]]>,
     radius: &[f64],
     skin: f64,
+    four_lanes: bool,
 ) -> Vec<(u32, u32)> {
     let n = p3.len();
-    let order = &grid.order;
-    // Centre and radius of each ball in table order, as rows of four.
-    let rows: Vec<[f64; 4]> = order
+    // Centre and radius of each ball in table order, as rows of four, and the balls in that
+    // order; both with three entries of padding, which the four-lane test reads (and masks
+    // off) past the last ball.
+    const PAD: usize = 3;
+    let mut rows: Vec<[f64; 4]> = Vec::with_capacity(n + PAD);
+    grid.order
         .par_iter()
         .with_min_len(4096)
         .map(|&b| {
             let p = p3[b as usize];
             [p[0], p[1], p[2], radius[b as usize]]
         })
-        .collect();
+        .collect_into_vec(&mut rows);
+    rows.extend([[0.0; 4]; PAD]);
+    let mut order = Vec::with_capacity(n + PAD);
+    order.extend_from_slice(&grid.order);
+    order.extend([0; PAD]);
     // Spent: not held through the search and the sort, near a rebuild's memory peak.
     drop(p3);
     const CHUNK: usize = 1024;
     let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut out: Vec<(u32, u32)> = Vec::new();
+            let balls = c * CHUNK..((c + 1) * CHUNK).min(n);
+            #[cfg(target_arch = "x86_64")]
+            if four_lanes {
+                // SAFETY: AVX2 is present (`four_lanes`); rows and order hold PAD entries of
+                // padding.
+                return unsafe { search4::chunk_pairs::<DIM>(grid, &rows, &order, balls, skin) };
+            }
+            let mut out = vec![(0u32, 0u32); found_room(balls.len())];
             let mut runs = [(0u32, 0u32); 5];
             let mut len = 0;
-            for s in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            for s in balls {
                 let [xs, ys, zs, rs] = rows[s];
                 let a = order[s];
                 let k = grid.forward_ranges(s, [xs, ys, zs], &mut runs);
@@ -202,6 +235,7 @@ fn half_stencil_pairs<const DIM: usize>(
             out
         })
         .collect();
+    drop((rows, order));
     // Counting sort by first ball, found order kept within one; then each ball's few
     // partners sorted.
     let mut start = vec![0u32; n + 1];
@@ -732,6 +766,19 @@ mod tests {
     /// Every pair within reach, once, sorted, as a brute-force search finds them: 3D and 2D,
     /// polydisperse, balls in random order (not the grid's), on the dense cell table (its
     /// half stencil) and on the keyed grid of a sparse box (two far clusters).
+    /// The two lists equal, or a failure that names the first difference.
+    fn same_pairs(got: &[(u32, u32)], want: &[(u32, u32)], what: &str) {
+        if let Some(k) = (0..got.len().max(want.len())).find(|&k| got.get(k) != want.get(k)) {
+            panic!(
+                "{what}: {} pairs against {}; first difference at {k}: {:?} against {:?}",
+                got.len(),
+                want.len(),
+                got.get(k),
+                want.get(k)
+            );
+        }
+    }
+
     #[test]
     fn pairs_match_brute_force() {
         use crate::math::D2;
@@ -751,10 +798,12 @@ mod tests {
         }
         let mut g = crate::forces::testkit::Rng(12345);
         let mut rnd = || g.next();
-        for far in [false, true] {
+        // Balls in a box; two far clusters; a box one cell wide in x (every row of the table
+        // one cell, so that a run's end is the next run's start).
+        for (far, wide) in [(false, 0.6), (true, 0.6), (false, 0.05)] {
             let n = 1500;
             let mut p: Vec<[f64; 3]> = (0..n)
-                .map(|_| [0.6 * rnd(), 0.6 * rnd(), 0.3 * rnd()])
+                .map(|_| [wide * rnd(), 0.6 * rnd(), 0.3 * rnd()])
                 .collect();
             if far {
                 for q in p.iter_mut().skip(n / 2) {
@@ -784,7 +833,27 @@ mod tests {
                 };
                 let want = brute(&p3, &rad, skin, dim);
                 assert!(want.len() > 2 * n, "{} pairs: too few to test", want.len());
-                assert_eq!(got, want, "dim {dim}, far clusters {far}");
+                same_pairs(
+                    &got,
+                    &want,
+                    &format!("dim {dim}, far clusters {far}, width {wide}"),
+                );
+                if !far {
+                    // Both candidate tests of the dense table, whichever `find_pairs` took.
+                    let cow = || Cow::Borrowed(&p3[..]);
+                    for four in [false, four_lanes()] {
+                        let got = if dim == 3 {
+                            half_stencil_pairs::<3>(&grid, cow(), &rad, skin, four)
+                        } else {
+                            half_stencil_pairs::<2>(&grid, cow(), &rad, skin, four)
+                        };
+                        same_pairs(
+                            &got,
+                            &want,
+                            &format!("dim {dim}, width {wide}, four lanes {four}"),
+                        );
+                    }
+                }
             }
         }
     }

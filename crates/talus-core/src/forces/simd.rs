@@ -19,6 +19,7 @@ use super::{block_sums, forget_far, share_j, watch_overlap, worse, Kin, OverlapW
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::force_block;
+use crate::detect::search4::SQUEEZE;
 use crate::detect::{PairForce, STATE_HIST};
 use crate::math::{Vector, D3};
 use glam::DVec3;
@@ -148,26 +149,6 @@ const _: () = assert!(
 thread_local! {
     static STAGE: std::cell::RefCell<Stage> = std::cell::RefCell::new(Stage::default());
 }
-
-/// For each 4-bit mask of kept lanes, the lanes to move to the front, in order (the rest
-/// are don't-cares).
-const SQUEEZE: [[u32; 4]; 16] = {
-    let mut t = [[0u32; 4]; 16];
-    let mut m = 0;
-    while m < 16 {
-        let mut out = 0;
-        let mut l = 0;
-        while l < 4 {
-            if m & (1 << l) != 0 {
-                t[m][out] = l as u32;
-                out += 1;
-            }
-            l += 1;
-        }
-        m += 1;
-    }
-    t
-};
 
 impl Stage {
     /// Empty, with room for `n` contacts, the padding and phase 1's four-lane stores.
