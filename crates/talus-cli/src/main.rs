@@ -46,12 +46,16 @@ enum Command {
 /// glibc's allocator raises its mmap threshold as large blocks are freed, after which the
 /// neighbour lists that each rebuild replaces come from the heap and their freed pages stay
 /// resident: a 100k-ball run held 12 MiB more at its peak than with a fixed threshold, which
-/// returns every large array to the system when it is freed (no measurable time cost).
+/// returns every large array to the system when it is freed. The threshold is 2 MiB: below
+/// it, a rebuild's working arrays (a 20k-ball run's are 0.1 to 1.3 MiB) reuse the heap's
+/// pages instead of faulting in fresh ones, which cost a few microseconds each (flow20k's
+/// rebuilds took 0.84 of their time with 1 MiB against 128 KiB, at the same peak memory
+/// within 1 MiB in every benchmark case).
 fn fix_allocator_threshold() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: a plain setting of the C allocator, made before any thread starts.
     unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 128 * 1024);
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 2 * 1024 * 1024);
     }
 }
 
