@@ -763,9 +763,6 @@ mod tests {
     use crate::math::D3;
     use glam::DVec3;
 
-    /// Every pair within reach, once, sorted, as a brute-force search finds them: 3D and 2D,
-    /// polydisperse, balls in random order (not the grid's), on the dense cell table (its
-    /// half stencil) and on the keyed grid of a sparse box (two far clusters).
     /// The two lists equal, or a failure that names the first difference.
     fn same_pairs(got: &[(u32, u32)], want: &[(u32, u32)], what: &str) {
         if let Some(k) = (0..got.len().max(want.len())).find(|&k| got.get(k) != want.get(k)) {
@@ -779,6 +776,10 @@ mod tests {
         }
     }
 
+    /// Every pair within reach, once, sorted, as a brute-force search finds them: 3D and 2D,
+    /// polydisperse, balls in random order (not the grid's), on the dense cell table (its
+    /// half stencil, both candidate tests, also one cell wide) and on the keyed grid of a
+    /// sparse box (two far clusters).
     #[test]
     fn pairs_match_brute_force() {
         use crate::math::D2;
