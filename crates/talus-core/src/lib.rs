@@ -6,6 +6,8 @@ pub mod bonds;
 pub mod contact;
 pub mod detect;
 pub mod forces;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 pub mod math;
 mod shared;
 mod travel;

@@ -4,7 +4,7 @@
 
 pub mod grid;
 #[cfg(target_arch = "x86_64")]
-pub(crate) mod search4;
+mod search4;
 
 use crate::contact::{ContactExtra, ContactHistory};
 use crate::math::{Dim, Vector};

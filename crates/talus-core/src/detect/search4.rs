@@ -5,6 +5,7 @@
 //! same pairs, in the same order, as the scalar loop.
 
 use super::grid::BallGrid;
+use crate::lanes::{transpose, SQUEEZE};
 use std::arch::x86_64::*;
 
 /// Whether this processor runs the four-lane test.
@@ -18,26 +19,6 @@ const _: () = assert!(
         && std::mem::offset_of!((u32, u32), 0) == 0
         && std::mem::offset_of!((u32, u32), 1) == 4
 );
-
-/// For each 4-bit mask of kept lanes, the lanes to move to the front, in order (the rest
-/// are don't-cares).
-pub(crate) const SQUEEZE: [[u32; 4]; 16] = {
-    let mut t = [[0u32; 4]; 16];
-    let mut m = 0;
-    while m < 16 {
-        let mut out = 0;
-        let mut l = 0;
-        while l < 4 {
-            if m & (1 << l) != 0 {
-                t[m][out] = l as u32;
-                out += 1;
-            }
-            l += 1;
-        }
-        m += 1;
-    }
-    t
-};
 
 /// [`SQUEEZE`] for lanes of two 32-bit words (a found pair each).
 const SQUEEZE8: [[u32; 8]; 16] = {
@@ -85,13 +66,7 @@ unsafe fn test_run<const DIM: usize>(
         let t = t0 + 4 * g;
         let r = |l: usize| _mm256_loadu_pd(rows.as_ptr().add(t + l) as *const f64);
         // Rows (x, y, z, r) of four balls turned into columns.
-        let (r0, r1, r2, r3) = (r(0), r(1), r(2), r(3));
-        let (u0, u1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
-        let (u2, u3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
-        let xt = _mm256_permute2f128_pd::<0x20>(u0, u2);
-        let yt = _mm256_permute2f128_pd::<0x20>(u1, u3);
-        let zt = _mm256_permute2f128_pd::<0x31>(u0, u2);
-        let rt = _mm256_permute2f128_pd::<0x31>(u1, u3);
+        let [xt, yt, zt, rt] = transpose(r(0), r(1), r(2), r(3));
         // As `within_reach`: r = (r_a + r_b) + skin, d² summed x, y (, z) left to right.
         let (dx, dy) = (_mm256_sub_pd(xt, xs), _mm256_sub_pd(yt, ys));
         let mut d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));

@@ -19,8 +19,8 @@ use super::{block_sums, forget_far, share_j, watch_overlap, worse, Kin, OverlapW
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::force_block;
-use crate::detect::search4::SQUEEZE;
 use crate::detect::{PairForce, STATE_HIST};
+use crate::lanes::{transpose, SQUEEZE};
 use crate::math::{Vector, D3};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -447,22 +447,6 @@ unsafe fn splat(x: f64) -> V {
 #[target_feature(enable = "avx2")]
 unsafe fn lanes(a: [f64; 4]) -> V {
     _mm256_loadu_pd(a.as_ptr())
-}
-
-/// Columns of four rows of four.
-#[inline]
-#[target_feature(enable = "avx2")]
-unsafe fn transpose(r0: V, r1: V, r2: V, r3: V) -> [V; 4] {
-    let t0 = _mm256_unpacklo_pd(r0, r1);
-    let t1 = _mm256_unpackhi_pd(r0, r1);
-    let t2 = _mm256_unpacklo_pd(r2, r3);
-    let t3 = _mm256_unpackhi_pd(r2, r3);
-    [
-        _mm256_permute2f128_pd(t0, t2, 0x20),
-        _mm256_permute2f128_pd(t1, t3, 0x20),
-        _mm256_permute2f128_pd(t0, t2, 0x31),
-        _mm256_permute2f128_pd(t1, t3, 0x31),
-    ]
 }
 
 #[derive(Clone, Copy)]
