@@ -111,6 +111,8 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
         // Set-up (lists, first forces) outside the timed loop, as the peers' `run 0`.
         w.cycle(0)?;
         w.prime_now()?;
+        // Stage times, like the loop's, without the set-up.
+        w.timers = Default::default();
         let r0 = w.rebuilds;
         let t0 = Instant::now();
         w.cycle(a.steps).context("benchmark run stopped")?;
@@ -138,6 +140,11 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     println!(
         "stage_seconds integrate {:.3} detect {:.3} pair_forces {:.3} gather {:.3}",
         t.integrate, t.detect, t.pair_forces, t.gather
+    );
+    let r = &t.rebuild;
+    println!(
+        "rebuild_seconds reorder {:.3} search {:.3} merge {:.3} walls {:.3} rest {:.3}",
+        r.reorder, r.search, r.merge, r.walls, r.rest
     );
     println!("loop_seconds {secs:.4}");
     if let Some(m) = peak_rss_mib() {

@@ -109,6 +109,21 @@ pub struct StageTimers {
     pub detect: f64,
     pub pair_forces: f64,
     pub gather: f64,
+    /// `detect` in parts (not checkpointed).
+    #[serde(skip)]
+    pub rebuild: RebuildTimers,
+}
+
+/// Wall-clock time spent in the parts of the neighbour-list rebuilds [s], which `detect`
+/// sums: reordering the balls, the pair search, the merge into the pair list (history
+/// carried over, list index and slots), the wall candidates, and the rest.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RebuildTimers {
+    pub reorder: f64,
+    pub search: f64,
+    pub merge: f64,
+    pub walls: f64,
+    pub rest: f64,
 }
 
 /// Unbalanced-force ratios (MODELS.md §3.4).
@@ -297,12 +312,16 @@ impl<D: Dim> World<D> {
         if self.reorder_interval > 0 && self.rebuilds.is_multiple_of(self.reorder_interval) {
             self.reorder(2.0 * rmax + skin);
         }
+        let t1 = Instant::now();
         self.contacts.free_derived();
         let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
+        let t2 = Instant::now();
         self.contacts.rebuild(pairs, self.balls.len());
         self.attach_registered_joints();
+        let t3 = Instant::now();
         self.wall_contacts
             .rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
+        let t4 = Instant::now();
         self.ref_pos.clone_from(&self.balls.pos);
         let reach = (self.ref_pos.iter())
             .flat_map(|x| (0..D::N).map(move |k| x.comp(k).abs()))
@@ -312,6 +331,12 @@ impl<D: Dim> World<D> {
             w.mark_rebuilt();
         }
         self.rebuilds += 1;
+        let r = &mut self.timers.rebuild;
+        r.reorder += (t1 - t0).as_secs_f64();
+        r.search += (t2 - t1).as_secs_f64();
+        r.merge += (t3 - t2).as_secs_f64();
+        r.walls += (t4 - t3).as_secs_f64();
+        r.rest += t4.elapsed().as_secs_f64();
         self.timers.detect += t0.elapsed().as_secs_f64();
     }
 
