@@ -155,6 +155,35 @@ fn four_lanes() -> bool {
     false
 }
 
+/// The pairs that the balls at sorted positions `balls` find with the balls after them in
+/// the half stencil ([`BallGrid::forward_ranges`]), in the order found: `test(s, run, dst)`
+/// writes ball s's pairs within reach among positions `run` to the front of `dst`, which
+/// has room for the run's candidates and four more, and returns how many.
+#[inline(always)]
+fn chunk_pairs(
+    grid: &BallGrid,
+    rows: &[[f64; 4]],
+    balls: std::ops::Range<usize>,
+    mut test: impl FnMut(usize, (usize, usize), &mut [(u32, u32)]) -> usize,
+) -> Vec<(u32, u32)> {
+    let mut out = vec![(0u32, 0u32); found_room(balls.len())];
+    let mut runs = [(0u32, 0u32); 5];
+    let mut len = 0;
+    for s in balls {
+        let [x, y, z, _] = rows[s];
+        let k = grid.forward_ranges(s, [x, y, z], &mut runs);
+        for &(t0, t1) in &runs[..k] {
+            let (t0, t1) = (t0 as usize, t1 as usize);
+            if out.len() < len + (t1 - t0) + 4 {
+                out.resize(2 * (len + t1 - t0) + 4, (0, 0));
+            }
+            len += test(s, (t0, t1), &mut out[len..]);
+        }
+    }
+    out.truncate(len);
+    out
+}
+
 /// The first room for the pairs that a chunk of `balls` balls finds: eight per ball (a dense
 /// packing has four or five), and below the allocator's threshold for a fresh mapping at
 /// 1024 balls, so that the memory is reused from one rebuild to the next rather than
@@ -203,36 +232,22 @@ fn half_stencil_pairs<const DIM: usize>(
             if four_lanes {
                 // SAFETY: AVX2 is present (`four_lanes`); rows and order hold PAD entries of
                 // padding.
-                return unsafe { search4::chunk_pairs::<DIM>(grid, &rows, &order, balls, skin) };
+                return unsafe { search4::found::<DIM>(grid, &rows, &order, balls, skin) };
             }
-            let mut out = vec![(0u32, 0u32); found_room(balls.len())];
-            let mut runs = [(0u32, 0u32); 5];
-            let mut len = 0;
-            for s in balls {
+            chunk_pairs(grid, &rows, balls, |s, (t0, t1), dst| {
                 let [xs, ys, zs, rs] = rows[s];
                 let a = order[s];
-                let k = grid.forward_ranges(s, [xs, ys, zs], &mut runs);
-                for &(t0, t1) in &runs[..k] {
-                    let (t0, t1) = (t0 as usize, t1 as usize);
-                    if out.len() < len + (t1 - t0) {
-                        out.resize(2 * (len + t1 - t0), (0, 0));
-                    }
-                    let dst = &mut out[len..len + (t1 - t0)];
-                    // Whether a neighbour is within reach is a coin toss in a packing: every
-                    // candidate is written, and only those within reach are counted.
-                    let mut m = 0;
-                    for q in 0..t1 - t0 {
-                        let [xt, yt, zt, rt] = rows[t0 + q];
-                        let b = order[t0 + q];
-                        dst[m] = (a.min(b), a.max(b));
-                        m +=
-                            within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
-                    }
-                    len += m;
+                // Whether a neighbour is within reach is a coin toss in a packing: every
+                // candidate is written, and only those within reach are counted.
+                let mut m = 0;
+                for q in 0..t1 - t0 {
+                    let [xt, yt, zt, rt] = rows[t0 + q];
+                    let b = order[t0 + q];
+                    dst[m] = (a.min(b), a.max(b));
+                    m += within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
                 }
-            }
-            out.truncate(len);
-            out
+                m
+            })
         })
         .collect();
     drop((rows, order));

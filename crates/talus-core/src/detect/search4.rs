@@ -94,35 +94,20 @@ unsafe fn test_run<const DIM: usize>(
     m
 }
 
-/// The pairs of the balls at sorted positions `balls` with the balls after them in the half
-/// stencil ([`BallGrid::forward_ranges`]), as [`super::half_stencil_pairs`] finds them:
-/// `rows` and `order` in table order, with three entries of padding.
+/// [`super::chunk_pairs`] with the four-lane test, the whole loop compiled for AVX2: `rows`
+/// and `order` in table order, with three entries of padding.
 ///
 /// # Safety
 /// AVX2 must be present.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn chunk_pairs<const DIM: usize>(
+pub(super) unsafe fn found<const DIM: usize>(
     grid: &BallGrid,
     rows: &[[f64; 4]],
     order: &[u32],
     balls: std::ops::Range<usize>,
     skin: f64,
 ) -> Vec<(u32, u32)> {
-    let mut out = vec![(0u32, 0u32); super::found_room(balls.len())];
-    let mut runs = [(0u32, 0u32); 5];
-    let mut len = 0;
-    for s in balls {
-        let row = rows[s];
-        let k = grid.forward_ranges(s, [row[0], row[1], row[2]], &mut runs);
-        for &(t0, t1) in &runs[..k] {
-            let (t0, t1) = (t0 as usize, t1 as usize);
-            // Room for every candidate and the last store's four.
-            if out.len() < len + (t1 - t0) + 4 {
-                out.resize(2 * (len + t1 - t0) + 4, (0, 0));
-            }
-            len += test_run::<DIM>(order[s], row, rows, order, (t0, t1), skin, &mut out[len..]);
-        }
-    }
-    out.truncate(len);
-    out
+    super::chunk_pairs(grid, rows, balls, |s, run, dst| {
+        test_run::<DIM>(order[s], rows[s], rows, order, run, skin, dst)
+    })
 }
