@@ -150,8 +150,7 @@ impl<D: Dim> Default for Kin<D> {
 ///
 /// With `general` false, a model table that is linear throughout, no bonds and no energy
 /// tracking run the specialised linear law ([`linear`]), which gives the same bits faster.
-/// The third result tells whether every share is known to lie within [`BOUND`] (only the
-/// kernel for spheres measures them; false elsewhere).
+/// With `walls`, the block tasks also run the wall pass ([`WallPass`]) of their balls.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn pair_pass<D: Dim>(
     balls: &mut Balls<D>,
@@ -163,7 +162,8 @@ pub(crate) fn pair_pass<D: Dim>(
     kin: &mut Vec<Kin<D>>,
     mirrors_fresh: bool,
     general: bool,
-) -> (OverlapWatch, Vec<BreakEvent<D>>, bool) {
+    walls: Option<WallInputs<'_, D>>,
+) -> PairPass<D> {
     // Centre and radius side by side: the far-pair test then reads one cache line per ball.
     // The drift pass writes these copies; they are made here only when it did not.
     let fresh = mirrors_fresh && xr.len() == balls.len() && kin.len() == balls.len();
@@ -202,6 +202,7 @@ pub(crate) fn pair_pass<D: Dim>(
     let mut moment = std::mem::take(&mut balls.moment);
     let mut fmag = std::mem::take(&mut balls.force_mag);
     let dt = p.dt;
+    let wall_pass = walls.and_then(|w| WallPass::new(w, p, balls.len()));
     let v = Views {
         xr,
         kin,
@@ -219,6 +220,8 @@ pub(crate) fn pair_pass<D: Dim>(
         mag: SharedMut::new(&mut fmag),
         overlap_limit: p.overlap_limit,
         energy: p.energy,
+        walls: wall_pass.as_ref(),
+        p,
     };
     #[cfg(target_arch = "x86_64")]
     if let Some(t) = fast.as_ref() {
@@ -228,7 +231,7 @@ pub(crate) fn pair_pass<D: Dim>(
             if let Some(st) = simd::SimdTable::new(t) {
                 // SAFETY: D is D3 (checked above), so the views have D3's types.
                 let v3 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D3>) };
-                let (w, bounded) = if p.magnitudes {
+                let (watch, bounded, wall_watch, walls_bounded) = if p.magnitudes {
                     simd::block_pass::<true>(v3, &st, dt)
                 } else {
                     simd::block_pass::<false>(v3, &st, dt)
@@ -236,7 +239,13 @@ pub(crate) fn pair_pass<D: Dim>(
                 balls.force = force;
                 balls.moment = moment;
                 balls.force_mag = fmag;
-                return (w, Vec::new(), bounded);
+                return PairPass {
+                    watch,
+                    breaks: Vec::new(),
+                    bounded,
+                    wall_watch,
+                    walls_bounded,
+                };
             }
         }
     }
@@ -263,8 +272,57 @@ pub(crate) fn pair_pass<D: Dim>(
     balls.force = force;
     balls.moment = moment;
     balls.force_mag = fmag;
-    // The scalar loops do not measure their shares.
-    (r.0, r.1, false)
+    r
+}
+
+/// What a pair pass found: the worst ball–ball overlap, the bonds that broke, whether every
+/// share is known to lie within [`BOUND`] (only the kernel for spheres measures them; false
+/// elsewhere), and, when it ran the wall pass, the worst wall overlap and whether every wall
+/// sum lies within [`BOUND`].
+pub(crate) struct PairPass<D: Dim> {
+    pub watch: OverlapWatch,
+    pub breaks: Vec<BreakEvent<D>>,
+    pub bounded: bool,
+    pub wall_watch: OverlapWatch,
+    pub walls_bounded: bool,
+}
+
+impl<D: Dim> PairPass<D> {
+    /// The block tasks' results in block order (break events come out in ball order).
+    fn join(mut self, o: Self) -> Self {
+        self.breaks.extend(o.breaks);
+        PairPass {
+            watch: worse(self.watch, o.watch),
+            breaks: self.breaks,
+            bounded: self.bounded && o.bounded,
+            wall_watch: worse(self.wall_watch, o.wall_watch),
+            walls_bounded: self.walls_bounded && o.walls_bounded,
+        }
+    }
+}
+
+impl<D: Dim> Default for PairPass<D> {
+    fn default() -> Self {
+        PairPass {
+            watch: OverlapWatch::default(),
+            breaks: Vec::new(),
+            bounded: true,
+            wall_watch: OverlapWatch::default(),
+            walls_bounded: true,
+        }
+    }
+}
+
+/// The wall pass of balls base..end, when the pair pass runs it.
+///
+/// # Safety
+/// Balls base..end must belong to the calling task alone.
+#[inline(always)]
+unsafe fn block_walls<D: Dim>(v: &Views<D>, base: usize, end: usize) -> (OverlapWatch, bool) {
+    match v.walls {
+        Some(w) => w.run(v.xr, v.kin, v.p, base, end),
+        None => (OverlapWatch::default(), true),
+    }
 }
 
 /// The contact law as the pair loop calls it: force on j and internal moment on j for one
@@ -371,15 +429,14 @@ struct Views<'a, D: Dim> {
     mag: SharedMut<f64>,
     overlap_limit: f64,
     energy: bool,
+    walls: Option<&'a WallPass<'a, D>>,
+    p: &'a ForceParams<'a, D>,
 }
 
 /// The pair loop. `GENERAL`: bonded pairs and energy tracking may be present (far pairs can
 /// still need the law); `MAG`: accumulate Σ|F| per ball.
 #[allow(clippy::needless_range_loop)] // the index addresses several arrays
-fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(
-    v: &Views<D>,
-    law: &L,
-) -> (OverlapWatch, Vec<BreakEvent<D>>)
+fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(v: &Views<D>, law: &L) -> PairPass<D>
 where
     L: PairLaw<D>,
 {
@@ -389,6 +446,7 @@ where
     let block = force_block(nb);
     (0..nb.div_ceil(block))
         .into_par_iter()
+        .with_max_len(1)
         .map(|blk| {
             let base = blk * block;
             let end = ((blk + 1) * block).min(nb);
@@ -481,16 +539,19 @@ where
                     gb[i - base] = mag;
                 }
             }
-            (watch, breaks)
+            // SAFETY: as above.
+            let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
+            PairPass {
+                watch,
+                breaks,
+                // The scalar loops do not measure their shares.
+                bounded: false,
+                wall_watch,
+                walls_bounded,
+            }
         })
         // Order-preserving reduction: break events come out in ball order.
-        .reduce(
-            || (OverlapWatch::default(), Vec::new()),
-            |(wa, mut ea), (wb, eb)| {
-                ea.extend(eb);
-                (worse(wa, wb), ea)
-            },
-        )
+        .reduce(PairPass::default, PairPass::join)
 }
 
 /// The force, moment and Σ|F| sums of balls base..end, zeroed (Σ|F| only with `MAG`).
@@ -1099,7 +1160,7 @@ impl Default for Gathered {
 }
 
 /// Whether [`gather`] runs the loop for spheres in AVX2 registers ([`gather3`]), which takes
-/// the wall contacts from [`wall_pass`].
+/// the wall contacts from [`WallPass`].
 pub(crate) fn sphere_gather<D: Dim>(p: &ForceParams<D>) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -1435,79 +1496,96 @@ fn gather_block<
 /// The wall contacts of every ball that has some, for the gather for spheres
 /// ([`sphere_gather`]), which takes their sums from `wall_sums` (at each ball's first wall
 /// entry). Each ball's contacts are evaluated as the plain gather does them, from the force
-/// pass's copies (which hold the ball's state of this cycle when this runs, after the pair
-/// pass). Done before the gather so that the gather knows beforehand whether a wall overlap
-/// ends the cycle. Returns the worst wall overlap and whether every wall sum lies within
-/// [`BOUND`]. (The Σ|F| of a sum is left at 0: the gather for spheres adds the entries'
-/// magnitudes itself.)
-pub(crate) fn wall_pass<D: Dim>(
-    wc: &mut WallContacts<D>,
-    walls: &[Wall<D>],
-    p: &ForceParams<D>,
-    xr: &[(D::Vector, f64)],
-    kin: &[Kin<D>],
-    wall_sums: &mut Vec<WallSum<D>>,
-) -> (OverlapWatch, bool) {
-    let n = xr.len();
-    wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
-    if wc.start.len() != n + 1 || wc.entries.is_empty() {
-        return (OverlapWatch::default(), true);
-    }
-    assert!(kin.len() == n && wc.start[n] as usize == wc.entries.len());
-    let now = WallsNow::new(walls, p);
-    let walls = &now;
-    let (start, ents, sums) = (
-        &wc.start,
-        SharedMut::new(&mut wc.entries),
-        SharedMut::new(wall_sums.as_mut_slice()),
-    );
-    const BLOCK: usize = 512;
-    (0..n.div_ceil(BLOCK))
-        .into_par_iter()
-        .map(|blk| {
-            let mut watch = OverlapWatch::default();
-            let mut bounded = true;
-            let lo = blk * BLOCK;
-            let hi = (lo + BLOCK).min(n);
-            // Most balls touch no wall: runs of eight such balls are passed over at once.
-            let st = &start[lo..=hi];
-            let mut o = 0;
-            while o < hi - lo {
-                if o + 8 <= hi - lo && st[o] == st[o + 8] {
-                    o += 8;
-                    continue;
-                }
-                let (b, s, e) = (lo + o, st[o] as usize, st[o + 1] as usize);
-                o += 1;
-                if e == s {
-                    continue;
-                }
-                let (x, r) = xr[b];
-                let k = &kin[b];
-                let ball = BallNow {
-                    x,
-                    r,
-                    m: k.mass,
-                    v: k.vel,
-                    w: k.spin,
-                    mat: k.material as u16,
-                };
-                // SAFETY: ball b's entries s..e and its sum slot s belong to this task.
-                let (fw, mw) =
-                    unsafe { one_ball_walls(b, &ball, walls, ents.range(s, e), p, &mut watch) };
-                bounded &= within_bound(fw) && within_bound(mw);
-                // SAFETY: as above.
-                unsafe { *sums.get(s) = (fw, mw, 0.0) };
-            }
-            (watch, bounded)
-        })
-        .reduce(
-            || (OverlapWatch::default(), true),
-            |(wa, ba), (wb, bb)| (worse(wa, wb), ba && bb),
-        )
+/// pass's copies (which hold the ball's state of this cycle). The pair pass runs them in its
+/// block tasks, each block's after its pairs: the two write different records, and one
+/// parallel region instead of two spares a fork and join per cycle and lets the work of
+/// the few blocks that hold the wall-touching balls (the bottom layers, in a grid-ordered
+/// packing) be balanced against the pairs of the others. Done before the gather so that the
+/// gather knows beforehand whether a wall overlap ends the cycle. (The Σ|F| of a sum is
+/// left at 0: the gather for spheres adds the entries' magnitudes itself.)
+pub(crate) struct WallPass<'a, D: Dim> {
+    start: &'a [u32],
+    ents: SharedMut<WallContact<D>>,
+    sums: SharedMut<WallSum<D>>,
+    walls: WallsNow<'a, D>,
 }
 
-/// One ball's wall contacts for [`wall_pass`], kept out of its scan.
+/// What [`WallPass`] is made from: the wall contacts, the walls and the per-entry sums.
+pub(crate) type WallInputs<'a, D> = (
+    &'a mut WallContacts<D>,
+    &'a [Wall<D>],
+    &'a mut Vec<WallSum<D>>,
+);
+
+impl<'a, D: Dim> WallPass<'a, D> {
+    /// None when no ball has a wall contact.
+    fn new(
+        (wc, walls, wall_sums): WallInputs<'a, D>,
+        p: &ForceParams<D>,
+        n: usize,
+    ) -> Option<Self> {
+        wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
+        if wc.start.len() != n + 1 || wc.entries.is_empty() {
+            return None;
+        }
+        Some(WallPass {
+            start: &wc.start,
+            ents: SharedMut::new(&mut wc.entries),
+            sums: SharedMut::new(wall_sums.as_mut_slice()),
+            walls: WallsNow::new(walls, p),
+        })
+    }
+
+    /// The wall contacts of balls lo..hi; returns their worst overlap and whether every sum
+    /// lies within [`BOUND`].
+    ///
+    /// # Safety
+    /// Balls lo..hi (their wall entries and sums) must belong to the calling task alone.
+    #[inline(never)]
+    unsafe fn run(
+        &self,
+        xr: &[(D::Vector, f64)],
+        kin: &[Kin<D>],
+        p: &ForceParams<D>,
+        lo: usize,
+        hi: usize,
+    ) -> (OverlapWatch, bool) {
+        let mut watch = OverlapWatch::default();
+        let mut bounded = true;
+        // Most balls touch no wall: runs of eight such balls are passed over at once.
+        let st = &self.start[lo..=hi];
+        let mut o = 0;
+        while o < hi - lo {
+            if o + 8 <= hi - lo && st[o] == st[o + 8] {
+                o += 8;
+                continue;
+            }
+            let (b, s, e) = (lo + o, st[o] as usize, st[o + 1] as usize);
+            o += 1;
+            if e == s {
+                continue;
+            }
+            let (x, r) = xr[b];
+            let k = &kin[b];
+            let ball = BallNow {
+                x,
+                r,
+                m: k.mass,
+                v: k.vel,
+                w: k.spin,
+                mat: k.material as u16,
+            };
+            // SAFETY: ball b's entries s..e and its sum slot s belong to this task.
+            let ents = self.ents.range(s, e);
+            let (fw, mw) = one_ball_walls(b, &ball, &self.walls, ents, p, &mut watch);
+            bounded &= within_bound(fw) && within_bound(mw);
+            *self.sums.get(s) = (fw, mw, 0.0);
+        }
+        (watch, bounded)
+    }
+}
+
+/// One ball's wall contacts for [`WallPass`], kept out of its scan.
 #[inline(never)]
 fn one_ball_walls<D: Dim>(
     b: usize,
@@ -1540,7 +1618,7 @@ fn one_ball_walls<D: Dim>(
 /// takes from `mirrors.wall_sums`.
 ///
 /// For spheres without energy tracking ([`sphere_gather`]) the loop holds each 3-vector in
-/// one AVX2 register ([`gather3`]), takes the wall contacts from [`wall_pass`] (run before
+/// one AVX2 register ([`gather3`]), takes the wall contacts from [`WallPass`] (run before
 /// it), and, where no error can follow ([`Mirrors::defer`]), leaves the positions and
 /// velocities of the ball arrays to the chain's end.
 #[allow(clippy::too_many_arguments)]
@@ -1568,7 +1646,7 @@ pub(crate) fn gather<D: Dim>(
     let spheres = sphere_gather(p);
     assert!(!fused || (xr.len() == n && kin.len() == n));
     assert!(!replay || (!fused && wall_sums.len() == wc.entries.len()));
-    // The loop for spheres takes its wall sums from `wall_pass`, and only it defers.
+    // The loop for spheres takes its wall sums from the wall pass ([`WallPass`]), and only it defers.
     assert!(!spheres || wall_sums.len() == wc.entries.len());
     assert!(!defer || (spheres && commit && drift.is_some()));
     if drift.is_some() {
@@ -1622,6 +1700,8 @@ pub(crate) fn gather<D: Dim>(
     const BLOCK: usize = 512;
     let watch = (0..n.div_ceil(BLOCK))
         .into_par_iter()
+        // One block per task, so that the threads end closer together.
+        .with_max_len(1)
         // SAFETY: `gather_loop` picks an AVX2 loop only where the processor has AVX2.
         .map(|blk| unsafe { run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)) })
         .reduce(Gathered::default, Gathered::join);

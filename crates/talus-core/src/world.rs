@@ -16,8 +16,7 @@ use crate::contact::law::{tangent_stiffness, ContactHistory};
 use crate::contact::{ContactTable, DashpotCoefficients};
 use crate::detect::{find_pairs, BallContacts, WallContacts};
 use crate::forces::{
-    gather, pair_pass, sphere_gather, wall_pass, within_bound, ForceParams, Mirrors, OverlapWatch,
-    BOUND, TINY,
+    gather, pair_pass, sphere_gather, within_bound, ForceParams, Mirrors, BOUND, TINY,
 };
 use crate::math::{det_sum, Dim, Vector};
 use crate::travel::Travel;
@@ -420,7 +419,13 @@ impl<D: Dim> World<D> {
             kick,
             plain_gather: self.composed_law_only,
         };
-        let (w1, breaks, shares_bounded) = pair_pass(
+        let spheres = sphere_gather(&params);
+        let walls = spheres.then_some((
+            &mut self.wall_contacts,
+            &self.walls[..],
+            &mut self.wall_sums,
+        ));
+        let pass = pair_pass(
             &mut self.balls,
             &mut self.contacts,
             &mut self.bonds.bonds,
@@ -430,19 +435,16 @@ impl<D: Dim> World<D> {
             &mut self.kin,
             std::mem::take(&mut self.mirrors_fresh),
             self.composed_law_only,
+            walls,
         );
-        if !breaks.is_empty() {
-            self.bonds.record(&breaks, self.time);
+        if !pass.breaks.is_empty() {
+            self.bonds.record(&pass.breaks, self.time);
         }
         let t1 = Instant::now();
         let limit = self.max_overlap_ratio;
-        let spheres = sphere_gather(&params);
-        let (w_walls, walls_bounded) = if spheres {
-            let (wc, walls) = (&mut self.wall_contacts, &self.walls);
-            wall_pass(wc, walls, &params, &self.xr, &self.kin, &mut self.wall_sums)
-        } else {
-            (OverlapWatch::default(), false)
-        };
+        let (w1, shares_bounded) = (pass.watch, pass.bounded);
+        // The gather for spheres takes its wall contacts from the pair pass's wall pass.
+        let (w_walls, walls_bounded) = (pass.wall_watch, pass.walls_bounded);
         let commit = std::mem::take(&mut self.pending);
         // A fused gather that cannot end in error need not leave the ball arrays as an error
         // would want them (`Mirrors::defer`): no overlap past the limit so far, and every

@@ -2,7 +2,7 @@
 //! AVX2 register (lanes x, y, z; the fourth lane is zero or never stored where it would be
 //! read). The scalar loop, compiled for AVX2, spends most of its instructions moving
 //! components in and out of registers and on the stack; here one instruction does what three
-//! did. Its wall contacts come from [`super::wall_pass`], and it measures the drift it does
+//! did. Its wall contacts come from [`super::WallPass`], run by the pair pass, and it measures the drift it does
 //! for the next gather's promise (see [`super::BOUND`] and [`super::Mirrors::defer`]).
 //!
 //! Every component sees the scalar loop's IEEE operations in its order (AVX2's add, sub,
@@ -145,7 +145,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     let (p, c, n) = (g.p, g.contacts, g.n);
     let have_walls = g.wstart.len() == n + 1;
     let have_ref = g.drift.1.len() == n;
-    // The wall overlaps are `wall_pass`'s.
+    // The wall overlaps are the wall pass's.
     let watch = OverlapWatch::default();
     let mut bad = None;
     // The largest squared displacement, in lane 0. maxsd(d, m) gives m where d is NaN, as
@@ -220,7 +220,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         if have_walls {
-            // The wall sums of `wall_pass`, then the entries' magnitudes, as the plain loop
+            // The wall sums of the wall pass, then the entries' magnitudes, as the plain loop
             // adds them.
             let (s, e) = (ba.wstart[o] as usize, ba.wstart[o + 1] as usize);
             if e > s {

@@ -15,7 +15,9 @@
 //! against the composed law). A twist larger than the small-angle series' range takes the
 //! scalar sine and cosine for its lane.
 
-use super::{block_sums, forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views};
+use super::{
+    block_sums, block_walls, forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views,
+};
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::force_block;
@@ -235,28 +237,35 @@ impl Stage {
 
 /// The pair loop of [`super::block_pass`] for the specialised linear law in 3D with the
 /// kernel. Same results, bit for bit. Also returns whether the force of every touching pair
-/// lies within [`super::BOUND`].
+/// lies within [`super::BOUND`], then the wall pass's overlap watch and bound (see
+/// [`super::WallPass`]).
 pub(crate) fn block_pass<const MAG: bool>(
     v: &Views<D3>,
     t: &SimdTable,
     dt: f64,
-) -> (OverlapWatch, bool) {
+) -> (OverlapWatch, bool, OverlapWatch, bool) {
     let nb = v.xr.len();
     let block = force_block(nb);
     (0..nb.div_ceil(block))
         .into_par_iter()
+        // One block per task, so that the threads end closer together: a block that holds
+        // the wall-touching balls takes up to twice as long as the others.
+        .with_max_len(1)
         .map(|blk| {
             STAGE.with(|s| {
                 let s = &mut *s.borrow_mut();
                 let (base, end) = (blk * block, ((blk + 1) * block).min(nb));
                 // SAFETY: `available()` was checked by the caller; balls base..end (and their
                 // pairs) belong to this task alone.
-                unsafe { one_block::<MAG>(s, v, t, dt, base, end) }
+                let (watch, bounded) = unsafe { one_block::<MAG>(s, v, t, dt, base, end) };
+                // SAFETY: as above.
+                let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
+                (watch, bounded, wall_watch, walls_bounded)
             })
         })
         .reduce(
-            || (OverlapWatch::default(), true),
-            |(wa, ba), (wb, bb)| (worse(wa, wb), ba && bb),
+            || (OverlapWatch::default(), true, OverlapWatch::default(), true),
+            |(wa, ba, xa, ca), (wb, bb, xb, cb)| (worse(wa, wb), ba && bb, worse(xa, xb), ca && cb),
         )
 }
 
