@@ -701,9 +701,9 @@ unsafe fn group<const MAG: bool>(
 
     // History: the shear force turned with the contact plane (D3::follow_plane).
     let h = |l: usize| &*(hist.add(bk[l]) as *const ContactHistory<D3>);
-    // Each history's shear force as a row of three (the fourth number is not read).
-    let three = _mm256_setr_epi64x(-1, -1, -1, 0);
-    let row = |l: usize| _mm256_maskload_pd(hist.add(bk[l]) as *const f64, three);
+    // Each history's record as a row of four, by a plain load (a masked one costs several
+    // on AMD Zen 3): the shear force, then the flags' word, which the row's use ignores.
+    let row = |l: usize| _mm256_loadu_pd(hist.add(bk[l]) as *const f64);
     let [fx, fy, fz, _] = transpose(row(0), row(1), row(2), row(3));
     let fs0 = V3 {
         x: fx,
