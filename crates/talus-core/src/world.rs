@@ -315,12 +315,22 @@ impl<D: Dim> World<D> {
         self.contacts.free_derived();
         let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
         let t2 = Instant::now();
-        self.contacts.rebuild(pairs, self.balls.len());
-        self.attach_registered_joints();
-        let t3 = Instant::now();
-        self.wall_contacts
-            .rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
+        // The merge into the pair list is partly serial: the wall candidates, which do not
+        // depend on it, are found meanwhile.
+        let (nb, contacts, wc) = (self.balls.len(), &mut self.contacts, &mut self.wall_contacts);
+        let (merge, walls) = rayon::join(
+            || {
+                contacts.rebuild(pairs, nb);
+                t2.elapsed().as_secs_f64()
+            },
+            || {
+                let t = Instant::now();
+                wc.rebuild(&self.balls.pos, &self.balls.radius, &self.walls, skin);
+                t.elapsed().as_secs_f64()
+            },
+        );
         let t4 = Instant::now();
+        self.attach_registered_joints();
         self.ref_pos.clone_from(&self.balls.pos);
         let reach = (self.ref_pos.iter())
             .flat_map(|x| (0..D::N).map(move |k| x.comp(k).abs()))
@@ -333,8 +343,8 @@ impl<D: Dim> World<D> {
         let r = &mut self.timers.rebuild;
         r.reorder += (t1 - t0).as_secs_f64();
         r.search += (t2 - t1).as_secs_f64();
-        r.merge += (t3 - t2).as_secs_f64();
-        r.walls += (t4 - t3).as_secs_f64();
+        r.merge += merge;
+        r.walls += walls;
         r.rest += t4.elapsed().as_secs_f64();
         self.timers.detect += t0.elapsed().as_secs_f64();
     }
