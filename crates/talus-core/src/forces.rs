@@ -18,8 +18,11 @@ use rayon::prelude::*;
 #[cfg(target_arch = "x86_64")]
 mod gather3;
 mod linear;
+mod schedule;
 #[cfg(target_arch = "x86_64")]
 mod simd;
+use schedule::Pass;
+pub(crate) use schedule::Schedule;
 #[cfg(test)]
 pub(crate) mod testkit;
 
@@ -163,6 +166,7 @@ pub(crate) fn pair_pass<D: Dim>(
     mirrors_fresh: bool,
     general: bool,
     walls: Option<WallInputs<'_, D>>,
+    schedule: &mut Schedule,
 ) -> PairPass<D> {
     // Centre and radius side by side: the far-pair test then reads one cache line per ball.
     // The drift pass writes these copies; they are made here only when it did not.
@@ -232,9 +236,9 @@ pub(crate) fn pair_pass<D: Dim>(
                 // SAFETY: D is D3 (checked above), so the views have D3's types.
                 let v3 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D3>) };
                 let (watch, bounded, wall_watch, walls_bounded) = if p.magnitudes {
-                    simd::block_pass::<true>(v3, &st, dt)
+                    simd::block_pass::<true>(v3, &st, dt, schedule)
                 } else {
-                    simd::block_pass::<false>(v3, &st, dt)
+                    simd::block_pass::<false>(v3, &st, dt, schedule)
                 };
                 balls.force = force;
                 balls.moment = moment;
@@ -252,9 +256,9 @@ pub(crate) fn pair_pass<D: Dim>(
     let r = if let Some(t) = fast.as_ref() {
         let law = Specialised { table: t, dt };
         if p.magnitudes {
-            block_pass::<D, _, false, true>(&v, &law)
+            block_pass::<D, _, false, true>(&v, &law, schedule)
         } else {
-            block_pass::<D, _, false, false>(&v, &law)
+            block_pass::<D, _, false, false>(&v, &law, schedule)
         }
     } else {
         let law = Composed {
@@ -264,9 +268,9 @@ pub(crate) fn pair_pass<D: Dim>(
             energy: p.energy,
         };
         if p.magnitudes {
-            block_pass::<D, _, true, true>(&v, &law)
+            block_pass::<D, _, true, true>(&v, &law, schedule)
         } else {
-            block_pass::<D, _, true, false>(&v, &law)
+            block_pass::<D, _, true, false>(&v, &law, schedule)
         }
     };
     balls.force = force;
@@ -436,7 +440,11 @@ struct Views<'a, D: Dim> {
 /// The pair loop. `GENERAL`: bonded pairs and energy tracking may be present (far pairs can
 /// still need the law); `MAG`: accumulate Σ|F| per ball.
 #[allow(clippy::needless_range_loop)] // the index addresses several arrays
-fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(v: &Views<D>, law: &L) -> PairPass<D>
+fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(
+    v: &Views<D>,
+    law: &L,
+    schedule: &mut Schedule,
+) -> PairPass<D>
 where
     L: PairLaw<D>,
 {
@@ -444,114 +452,110 @@ where
     let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
     let energy = GENERAL && v.energy;
     let block = force_block(nb);
-    (0..nb.div_ceil(block))
-        .into_par_iter()
-        .with_max_len(1)
-        .map(|blk| {
-            let base = blk * block;
-            let end = ((blk + 1) * block).min(nb);
-            // SAFETY: balls base..end belong to this task alone.
-            let (fb, mb, gb) = unsafe { block_sums::<D, MAG>(v, base, end) };
-            let mut watch = OverlapWatch::default();
-            let mut breaks = Vec::new();
-            for i in base..end {
-                let (pi, ri) = xr[i];
-                let ki = &kin[i];
-                let mut fi = fb[i - base];
-                let mut ti = mb[i - base];
-                let mut mag = if MAG { gb[i - base] } else { 0.0 };
-                for k in start[i] as usize..start[i + 1] as usize {
-                    let j = cj[k] as usize;
-                    let (pj, rj) = xr[j];
-                    let d = pj - pi;
-                    let d2 = d.norm2();
-                    let rs = ri + rj;
-                    // SAFETY: pair k belongs to ball i's range only.
-                    let st = unsafe { v.state.get(k) };
-                    if d2 >= rs * rs {
-                        // A bonded pair is evaluated every cycle whatever its gap; an active
-                        // contact goes through the law once more as it opens, so that the
-                        // energy ledger books the second half of its last dashpot force.
-                        let keep = GENERAL && *st != 0 && {
-                            let h = unsafe { v.hist.get(k) };
-                            h.is_bonded() || (energy && h.is_active())
-                        };
-                        if !keep {
-                            forget_far(v, k, st);
-                            if energy {
-                                unsafe { *v.en.get(k) = [0.0; 3] };
-                            }
-                            continue;
+    let blocks = schedule.run(nb.div_ceil(block), Pass::Pairs, |blk| {
+        let base = blk * block;
+        let end = ((blk + 1) * block).min(nb);
+        // SAFETY: balls base..end belong to this task alone.
+        let (fb, mb, gb) = unsafe { block_sums::<D, MAG>(v, base, end) };
+        let mut watch = OverlapWatch::default();
+        let mut breaks = Vec::new();
+        for i in base..end {
+            let (pi, ri) = xr[i];
+            let ki = &kin[i];
+            let mut fi = fb[i - base];
+            let mut ti = mb[i - base];
+            let mut mag = if MAG { gb[i - base] } else { 0.0 };
+            for k in start[i] as usize..start[i + 1] as usize {
+                let j = cj[k] as usize;
+                let (pj, rj) = xr[j];
+                let d = pj - pi;
+                let d2 = d.norm2();
+                let rs = ri + rj;
+                // SAFETY: pair k belongs to ball i's range only.
+                let st = unsafe { v.state.get(k) };
+                if d2 >= rs * rs {
+                    // A bonded pair is evaluated every cycle whatever its gap; an active
+                    // contact goes through the law once more as it opens, so that the
+                    // energy ledger books the second half of its last dashpot force.
+                    let keep = GENERAL && *st != 0 && {
+                        let h = unsafe { v.hist.get(k) };
+                        h.is_bonded() || (energy && h.is_active())
+                    };
+                    if !keep {
+                        forget_far(v, k, st);
+                        if energy {
+                            unsafe { *v.en.get(k) = [0.0; 3] };
                         }
+                        continue;
                     }
-                    // The specialised law has no cold record (and the list may store none).
-                    let mut no_extra = ContactExtra::default();
-                    let (h, x) = unsafe {
-                        let x = if GENERAL {
-                            v.extra.get(k)
-                        } else {
-                            &mut no_extra
-                        };
-                        (v.hist.get(k), x)
-                    };
-                    let dist = d2.sqrt();
-                    let n = if dist > 0.0 {
-                        d * (1.0 / dist)
+                }
+                // The specialised law has no cold record (and the list may store none).
+                let mut no_extra = ContactExtra::default();
+                let (h, x) = unsafe {
+                    let x = if GENERAL {
+                        v.extra.get(k)
                     } else {
-                        D::Vector::from3([1.0, 0.0, 0.0])
+                        &mut no_extra
                     };
-                    let gap = dist - rs;
-                    let ai = n * (ri + 0.5 * gap);
-                    let aj = n * (-(rj + 0.5 * gap));
-                    let kj = &kin[j];
-                    let vc =
-                        (kj.vel + D::cross_av(kj.spin, aj)) - (ki.vel + D::cross_av(ki.spin, ai));
-                    let g = Geom {
-                        pi,
-                        n,
-                        gap,
-                        ri,
-                        rj,
-                        ai,
-                        vc,
-                    };
-                    let mut e = [0.0; 3];
-                    let (f, m) = law.eval(ki, kj, &g, h, x, &mut breaks, &mut e);
-                    let tj = D::cross_vv(aj, f) + m;
-                    fi -= f;
-                    ti += D::cross_vv(ai, -f) - m;
-                    let fnorm = if MAG { f.norm() } else { 0.0 };
-                    mag += fnorm;
-                    let hs = if h.is_fresh() { 0 } else { STATE_HIST };
-                    let sums = (&mut *fb, &mut *mb, &mut *gb);
-                    share_j::<D, MAG>(v, k, j, base..end, sums, PairForce { f, tj }, fnorm, hs);
-                    if energy {
-                        unsafe { *v.en.get(k) = e };
-                    }
-                    // Compare without dividing; the ratio is formed only for offenders.
-                    if -gap > v.overlap_limit * ri.min(rj) {
-                        watch_overlap(&mut watch, gap, (i, ri), (j, rj));
-                    }
+                    (v.hist.get(k), x)
+                };
+                let dist = d2.sqrt();
+                let n = if dist > 0.0 {
+                    d * (1.0 / dist)
+                } else {
+                    D::Vector::from3([1.0, 0.0, 0.0])
+                };
+                let gap = dist - rs;
+                let ai = n * (ri + 0.5 * gap);
+                let aj = n * (-(rj + 0.5 * gap));
+                let kj = &kin[j];
+                let vc = (kj.vel + D::cross_av(kj.spin, aj)) - (ki.vel + D::cross_av(ki.spin, ai));
+                let g = Geom {
+                    pi,
+                    n,
+                    gap,
+                    ri,
+                    rj,
+                    ai,
+                    vc,
+                };
+                let mut e = [0.0; 3];
+                let (f, m) = law.eval(ki, kj, &g, h, x, &mut breaks, &mut e);
+                let tj = D::cross_vv(aj, f) + m;
+                fi -= f;
+                ti += D::cross_vv(ai, -f) - m;
+                let fnorm = if MAG { f.norm() } else { 0.0 };
+                mag += fnorm;
+                let hs = if h.is_fresh() { 0 } else { STATE_HIST };
+                let sums = (&mut *fb, &mut *mb, &mut *gb);
+                share_j::<D, MAG>(v, k, j, base..end, sums, PairForce { f, tj }, fnorm, hs);
+                if energy {
+                    unsafe { *v.en.get(k) = e };
                 }
-                fb[i - base] = fi;
-                mb[i - base] = ti;
-                if MAG {
-                    gb[i - base] = mag;
+                // Compare without dividing; the ratio is formed only for offenders.
+                if -gap > v.overlap_limit * ri.min(rj) {
+                    watch_overlap(&mut watch, gap, (i, ri), (j, rj));
                 }
             }
-            // SAFETY: as above.
-            let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
-            PairPass {
-                watch,
-                breaks,
-                // The scalar loops do not measure their shares.
-                bounded: false,
-                wall_watch,
-                walls_bounded,
+            fb[i - base] = fi;
+            mb[i - base] = ti;
+            if MAG {
+                gb[i - base] = mag;
             }
-        })
-        // Order-preserving reduction: break events come out in ball order.
-        .reduce(PairPass::default, PairPass::join)
+        }
+        // SAFETY: as above.
+        let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
+        PairPass {
+            watch,
+            breaks,
+            // The scalar loops do not measure their shares.
+            bounded: false,
+            wall_watch,
+            walls_bounded,
+        }
+    });
+    // Order-preserving reduction: break events come out in ball order.
+    blocks.into_iter().fold(PairPass::default(), PairPass::join)
 }
 
 /// The force, moment and Σ|F| sums of balls base..end, zeroed (Σ|F| only with `MAG`).
@@ -1630,6 +1634,7 @@ pub(crate) fn gather<D: Dim>(
     p: &ForceParams<D>,
     ball_energy: &mut Vec<[f64; 5]>,
     mirrors: Mirrors<'_, D>,
+    schedule: &mut Schedule,
 ) -> Gathered {
     let n = balls.len();
     let Mirrors {
@@ -1697,14 +1702,14 @@ pub(crate) fn gather<D: Dim>(
         (true, false) => gather_loop::<D, true, false>(c, d, spheres),
         (true, true) => gather_loop::<D, true, true>(c, d, spheres),
     };
-    const BLOCK: usize = 512;
-    let watch = (0..n.div_ceil(BLOCK))
-        .into_par_iter()
-        // One block per task, so that the threads end closer together.
-        .with_max_len(1)
+    // Chunks of balls, each thread's share cut where the pair pass cut its force blocks
+    // when the load is even (so that most balls are gathered on the core that summed them).
+    const CHUNK: usize = 512;
+    let parts = schedule.run(n.div_ceil(CHUNK), Pass::Gather, |c| {
         // SAFETY: `gather_loop` picks an AVX2 loop only where the processor has AVX2.
-        .map(|blk| unsafe { run(&g, blk * BLOCK..((blk + 1) * BLOCK).min(n)) })
-        .reduce(Gathered::default, Gathered::join);
+        unsafe { run(&g, c * CHUNK..((c + 1) * CHUNK).min(n)) }
+    });
+    let watch = parts.into_iter().fold(Gathered::default(), Gathered::join);
     balls.pos = pos;
     balls.vel = vel;
     balls.spin = spin;

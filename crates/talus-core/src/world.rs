@@ -217,6 +217,9 @@ pub struct World<D: Dim> {
     /// for spheres) or from the last fused plain gather (for its replay on error).
     #[serde(skip)]
     wall_sums: Vec<crate::forces::WallSum<D>>,
+    /// Which thread runs which force blocks (see `forces::Schedule`).
+    #[serde(skip)]
+    schedule: crate::forces::Schedule,
 }
 
 /// How far a drift took the balls from their reference positions.
@@ -272,6 +275,7 @@ impl<D: Dim> World<D> {
             constants_bounded: false,
             unused: Default::default(),
             wall_sums: vec![],
+            schedule: Default::default(),
         }
     }
 
@@ -317,7 +321,11 @@ impl<D: Dim> World<D> {
         let t2 = Instant::now();
         // The merge into the pair list is partly serial: the wall candidates, which do not
         // depend on it, are found meanwhile.
-        let (nb, contacts, wc) = (self.balls.len(), &mut self.contacts, &mut self.wall_contacts);
+        let (nb, contacts, wc) = (
+            self.balls.len(),
+            &mut self.contacts,
+            &mut self.wall_contacts,
+        );
         let (merge, walls) = rayon::join(
             || {
                 contacts.rebuild(pairs, nb);
@@ -446,6 +454,7 @@ impl<D: Dim> World<D> {
             std::mem::take(&mut self.mirrors_fresh),
             self.composed_law_only,
             walls,
+            &mut self.schedule,
         );
         if !pass.breaks.is_empty() {
             self.bonds.record(&pass.breaks, self.time);
@@ -494,6 +503,7 @@ impl<D: Dim> World<D> {
             &params,
             &mut self.ball_energy,
             mirrors,
+            &mut self.schedule,
         );
         let (bad, drift_bounded) = (got.bad, got.bounded);
         let moved = if measure {
@@ -558,7 +568,7 @@ impl<D: Dim> World<D> {
             };
             let (walls, e) = (&self.walls, &mut self.ball_energy);
             let (b, c, wc) = (&mut self.balls, &self.contacts, &mut self.wall_contacts);
-            gather(b, c, wc, walls, &p, e, replay);
+            gather(b, c, wc, walls, &p, e, replay, &mut self.schedule);
         }
         if let Some((w, with)) = over {
             return Err(StepError::Overlap {

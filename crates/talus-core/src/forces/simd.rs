@@ -15,6 +15,7 @@
 //! against the composed law). A twist larger than the small-angle series' range takes the
 //! scalar sine and cosine for its lane.
 
+use super::schedule::{Pass, Schedule};
 use super::{
     block_sums, block_walls, forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views,
 };
@@ -25,7 +26,6 @@ use crate::detect::{PairForce, STATE_HIST};
 use crate::lanes::{transpose, SQUEEZE};
 use crate::math::{Vector, D3};
 use glam::DVec3;
-use rayon::prelude::*;
 use std::arch::x86_64::*;
 
 use super::linear::{LinearLaw, LinearTable};
@@ -243,30 +243,26 @@ pub(crate) fn block_pass<const MAG: bool>(
     v: &Views<D3>,
     t: &SimdTable,
     dt: f64,
+    schedule: &mut Schedule,
 ) -> (OverlapWatch, bool, OverlapWatch, bool) {
     let nb = v.xr.len();
     let block = force_block(nb);
-    (0..nb.div_ceil(block))
-        .into_par_iter()
-        // One block per task, so that the threads end closer together: a block that holds
-        // the wall-touching balls takes up to twice as long as the others.
-        .with_max_len(1)
-        .map(|blk| {
-            STAGE.with(|s| {
-                let s = &mut *s.borrow_mut();
-                let (base, end) = (blk * block, ((blk + 1) * block).min(nb));
-                // SAFETY: `available()` was checked by the caller; balls base..end (and their
-                // pairs) belong to this task alone.
-                let (watch, bounded) = unsafe { one_block::<MAG>(s, v, t, dt, base, end) };
-                // SAFETY: as above.
-                let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
-                (watch, bounded, wall_watch, walls_bounded)
-            })
+    let blocks = schedule.run(nb.div_ceil(block), Pass::Pairs, |blk| {
+        STAGE.with(|s| {
+            let s = &mut *s.borrow_mut();
+            let (base, end) = (blk * block, ((blk + 1) * block).min(nb));
+            // SAFETY: `available()` was checked by the caller; balls base..end (and their
+            // pairs) belong to this task alone.
+            let (watch, bounded) = unsafe { one_block::<MAG>(s, v, t, dt, base, end) };
+            // SAFETY: as above.
+            let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
+            (watch, bounded, wall_watch, walls_bounded)
         })
-        .reduce(
-            || (OverlapWatch::default(), true, OverlapWatch::default(), true),
-            |(wa, ba, xa, ca), (wb, bb, xb, cb)| (worse(wa, wb), ba && bb, worse(xa, xb), ca && cb),
-        )
+    });
+    blocks.into_iter().fold(
+        (OverlapWatch::default(), true, OverlapWatch::default(), true),
+        |(wa, ba, xa, ca), (wb, bb, xb, cb)| (worse(wa, wb), ba && bb, worse(xa, xb), ca && cb),
+    )
 }
 
 /// Force block base..end through the three phases (all compiled for AVX2); returns the
