@@ -548,14 +548,18 @@ where
         PairPass {
             watch,
             breaks,
-            // The scalar loops do not measure their shares.
             bounded: false,
             wall_watch,
             walls_bounded,
         }
     });
     // Order-preserving reduction: break events come out in ball order.
-    blocks.into_iter().fold(PairPass::default(), PairPass::join)
+    let r = blocks.into_iter().fold(PairPass::default(), PairPass::join);
+    // The scalar loops do not measure their shares (nor does an empty pass).
+    PairPass {
+        bounded: false,
+        ..r
+    }
 }
 
 /// The force, moment and Σ|F| sums of balls base..end, zeroed (Σ|F| only with `MAG`).
@@ -1651,7 +1655,8 @@ pub(crate) fn gather<D: Dim>(
     let spheres = sphere_gather(p);
     assert!(!fused || (xr.len() == n && kin.len() == n));
     assert!(!replay || (!fused && wall_sums.len() == wc.entries.len()));
-    // The loop for spheres takes its wall sums from the wall pass ([`WallPass`]), and only it defers.
+    // The loop for spheres takes its wall sums from the wall pass ([`WallPass`]), and only
+    // it defers.
     assert!(!spheres || wall_sums.len() == wc.entries.len());
     assert!(!defer || (spheres && commit && drift.is_some()));
     if drift.is_some() {
@@ -1702,8 +1707,7 @@ pub(crate) fn gather<D: Dim>(
         (true, false) => gather_loop::<D, true, false>(c, d, spheres),
         (true, true) => gather_loop::<D, true, true>(c, d, spheres),
     };
-    // Chunks of balls, each thread's share cut where the pair pass cut its force blocks
-    // when the load is even (so that most balls are gathered on the core that summed them).
+    // Chunks of 512 balls, shared among the threads by their own times (`Schedule`).
     const CHUNK: usize = 512;
     let parts = schedule.run(n.div_ceil(CHUNK), Pass::Gather, |c| {
         // SAFETY: `gather_loop` picks an AVX2 loop only where the processor has AVX2.

@@ -2,8 +2,9 @@
 //! AVX2 register (lanes x, y, z; the fourth lane is zero or never stored where it would be
 //! read). The scalar loop, compiled for AVX2, spends most of its instructions moving
 //! components in and out of registers and on the stack; here one instruction does what three
-//! did. Its wall contacts come from [`super::WallPass`], run by the pair pass, and it measures the drift it does
-//! for the next gather's promise (see [`super::BOUND`] and [`super::Mirrors::defer`]).
+//! did. Its wall contacts come from [`super::WallPass`] (run by the pair pass), and it
+//! measures the drift it does for the next gather's promise (see [`super::BOUND`] and
+//! [`super::Mirrors::defer`]).
 //!
 //! Every component sees the scalar loop's IEEE operations in its order (AVX2's add, sub,
 //! mul, div and sqrt round as their scalar forms, nothing is fused, and the horizontal sums

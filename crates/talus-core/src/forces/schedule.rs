@@ -1,15 +1,16 @@
-//! Which thread runs which items of the force passes (the pair pass's force blocks, the
-//! gather's chunks of balls). Each thread takes one contiguous share of a pass's items, cut
-//! where their times, as measured the last cycle that ran them, add up to equal parts: the
-//! shares follow the load as it moves, the threads split no work and steal none, and each
-//! core keeps about the same balls from cycle to cycle. At one thread the items run in a
-//! plain loop, without a parallel region. Against rayon's splitting of the items (one per
-//! task), whole loop: 0.96–0.98 at one thread, 0.96–1.00 at two (box20k, col20k, flow20k).
+//! How the force passes' items (the pair pass's force blocks, the gather's chunks of balls)
+//! are shared among the threads. A pass's items are cut into one contiguous share per
+//! thread, where their times, as measured the last cycle that ran them, add up to equal
+//! parts: the shares follow the load as it moves, and no share is split or stolen from. At
+//! one thread the items run in a plain loop, without a parallel region. Against rayon's
+//! splitting of the items (one per task), whole loop: 0.96–0.98 at one thread, 0.96–1.00 at
+//! two (box20k, col20k, flow20k).
 //!
 //! Which thread runs an item changes no result: its work is the same whoever runs it, and
 //! the results are taken in item order.
 
 use crate::shared::SharedMut;
+use rayon::prelude::*;
 
 /// The two passes that a schedule times.
 #[derive(Clone, Copy)]
@@ -54,15 +55,13 @@ impl Schedule {
             // No other thread to share with: the same loop without a parallel region.
             return (0..items).map(|b| timed(b, &times)).collect();
         }
-        let parts = rayon::broadcast(|ctx| {
-            let t = ctx.index();
-            let share = if t < threads {
-                cuts[t]..cuts[t + 1]
-            } else {
-                0..0
-            };
-            share.map(|b| timed(b, &times)).collect::<Vec<R>>()
-        });
+        // One task per share; rayon runs them where it likes (and inside a caller's own
+        // parallel work, where the pool is busy, as it can).
+        let parts: Vec<Vec<R>> = (0..threads)
+            .into_par_iter()
+            .with_max_len(1)
+            .map(|t| (cuts[t]..cuts[t + 1]).map(|b| timed(b, &times)).collect())
+            .collect();
         parts.into_iter().flatten().collect()
     }
 }
