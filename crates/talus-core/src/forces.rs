@@ -235,7 +235,7 @@ pub(crate) fn pair_pass<D: Dim>(
             if let Some(st) = simd::SimdTable::new(t) {
                 // SAFETY: D is D3 (checked above), so the views have D3's types.
                 let v3 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D3>) };
-                let (watch, bounded, wall_watch, walls_bounded) = if p.magnitudes {
+                let found = if p.magnitudes {
                     simd::block_pass::<true>(v3, &st, dt, schedule)
                 } else {
                     simd::block_pass::<false>(v3, &st, dt, schedule)
@@ -244,11 +244,8 @@ pub(crate) fn pair_pass<D: Dim>(
                 balls.moment = moment;
                 balls.force_mag = fmag;
                 return PairPass {
-                    watch,
+                    found,
                     breaks: Vec::new(),
-                    bounded,
-                    wall_watch,
-                    walls_bounded,
                 };
             }
         }
@@ -279,25 +276,23 @@ pub(crate) fn pair_pass<D: Dim>(
     r
 }
 
-/// What a pair pass found: the worst ball–ball overlap, the bonds that broke, whether every
-/// share is known to lie within [`BOUND`] (only the kernel for spheres measures them; false
-/// elsewhere), and, when it ran the wall pass, the worst wall overlap and whether every wall
-/// sum lies within [`BOUND`].
-pub(crate) struct PairPass<D: Dim> {
+/// What a pair pass (or one of its blocks) found besides broken bonds: the worst ball–ball
+/// overlap, whether every share is known to lie within [`BOUND`] (only the kernel for
+/// spheres measures them; false elsewhere), and, when it ran the wall pass, the worst wall
+/// overlap and whether every wall sum lies within [`BOUND`].
+#[derive(Clone, Copy)]
+pub(crate) struct Watches {
     pub watch: OverlapWatch,
-    pub breaks: Vec<BreakEvent<D>>,
     pub bounded: bool,
     pub wall_watch: OverlapWatch,
     pub walls_bounded: bool,
 }
 
-impl<D: Dim> PairPass<D> {
-    /// The block tasks' results in block order (break events come out in ball order).
-    fn join(mut self, o: Self) -> Self {
-        self.breaks.extend(o.breaks);
-        PairPass {
+impl Watches {
+    /// Two blocks' findings, the earlier first.
+    fn join(self, o: Self) -> Self {
+        Watches {
             watch: worse(self.watch, o.watch),
-            breaks: self.breaks,
             bounded: self.bounded && o.bounded,
             wall_watch: worse(self.wall_watch, o.wall_watch),
             walls_bounded: self.walls_bounded && o.walls_bounded,
@@ -305,16 +300,21 @@ impl<D: Dim> PairPass<D> {
     }
 }
 
-impl<D: Dim> Default for PairPass<D> {
+impl Default for Watches {
     fn default() -> Self {
-        PairPass {
+        Watches {
             watch: OverlapWatch::default(),
-            breaks: Vec::new(),
             bounded: true,
             wall_watch: OverlapWatch::default(),
             walls_bounded: true,
         }
     }
+}
+
+/// What a pair pass found: its [`Watches`] and the bonds that broke, in ball order.
+pub(crate) struct PairPass<D: Dim> {
+    pub found: Watches,
+    pub breaks: Vec<BreakEvent<D>>,
 }
 
 /// The wall pass of balls base..end, when the pair pass runs it.
@@ -545,21 +545,24 @@ where
         }
         // SAFETY: as above.
         let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
-        PairPass {
+        let found = Watches {
             watch,
-            breaks,
             bounded: false,
             wall_watch,
             walls_bounded,
-        }
+        };
+        (found, breaks)
     });
     // Order-preserving reduction: break events come out in ball order.
-    let r = blocks.into_iter().fold(PairPass::default(), PairPass::join);
-    // The scalar loops do not measure their shares (nor does an empty pass).
-    PairPass {
-        bounded: false,
-        ..r
+    let mut found = Watches::default();
+    let mut all = Vec::new();
+    for (f, breaks) in blocks {
+        found = found.join(f);
+        all.extend(breaks);
     }
+    // The scalar loops do not measure their shares (nor does an empty pass).
+    found.bounded = false;
+    PairPass { found, breaks: all }
 }
 
 /// The force, moment and Σ|F| sums of balls base..end, zeroed (Σ|F| only with `MAG`).

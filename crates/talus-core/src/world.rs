@@ -217,7 +217,7 @@ pub struct World<D: Dim> {
     /// for spheres) or from the last fused plain gather (for its replay on error).
     #[serde(skip)]
     wall_sums: Vec<crate::forces::WallSum<D>>,
-    /// Which thread runs which force blocks (see `forces::Schedule`).
+    /// How the force passes' items are shared among the threads (see `forces::Schedule`).
     #[serde(skip)]
     schedule: crate::forces::Schedule,
 }
@@ -461,9 +461,9 @@ impl<D: Dim> World<D> {
         }
         let t1 = Instant::now();
         let limit = self.max_overlap_ratio;
-        let (w1, shares_bounded) = (pass.watch, pass.bounded);
+        let (w1, shares_bounded) = (pass.found.watch, pass.found.bounded);
         // The gather for spheres takes its wall contacts from the pair pass's wall pass.
-        let (w_walls, walls_bounded) = (pass.wall_watch, pass.walls_bounded);
+        let (w_walls, walls_bounded) = (pass.found.wall_watch, pass.found.walls_bounded);
         let commit = std::mem::take(&mut self.pending);
         // A fused gather that cannot end in error need not leave the ball arrays as an error
         // would want them (`Mirrors::defer`): no overlap past the limit so far, and every

@@ -17,7 +17,7 @@
 
 use super::schedule::{Pass, Schedule};
 use super::{
-    block_sums, block_walls, forget_far, share_j, watch_overlap, worse, Kin, OverlapWatch, Views,
+    block_sums, block_walls, forget_far, share_j, watch_overlap, Kin, OverlapWatch, Views, Watches,
 };
 use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
@@ -236,15 +236,14 @@ impl Stage {
 }
 
 /// The pair loop of [`super::block_pass`] for the specialised linear law in 3D with the
-/// kernel. Same results, bit for bit. Also returns whether the force of every touching pair
-/// lies within [`super::BOUND`], then the wall pass's overlap watch and bound (see
-/// [`super::WallPass`]).
+/// kernel. Same results, bit for bit; the pass's findings as [`Watches`] (this kernel
+/// measures whether every touching pair's force lies within [`super::BOUND`]).
 pub(crate) fn block_pass<const MAG: bool>(
     v: &Views<D3>,
     t: &SimdTable,
     dt: f64,
     schedule: &mut Schedule,
-) -> (OverlapWatch, bool, OverlapWatch, bool) {
+) -> Watches {
     let nb = v.xr.len();
     let block = force_block(nb);
     let blocks = schedule.run(nb.div_ceil(block), Pass::Pairs, |blk| {
@@ -256,13 +255,15 @@ pub(crate) fn block_pass<const MAG: bool>(
             let (watch, bounded) = unsafe { one_block::<MAG>(s, v, t, dt, base, end) };
             // SAFETY: as above.
             let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
-            (watch, bounded, wall_watch, walls_bounded)
+            Watches {
+                watch,
+                bounded,
+                wall_watch,
+                walls_bounded,
+            }
         })
     });
-    blocks.into_iter().fold(
-        (OverlapWatch::default(), true, OverlapWatch::default(), true),
-        |(wa, ba, xa, ca), (wb, bb, xb, cb)| (worse(wa, wb), ba && bb, worse(xa, xb), ca && cb),
-    )
+    blocks.into_iter().fold(Watches::default(), Watches::join)
 }
 
 /// Force block base..end through the three phases (all compiled for AVX2); returns the
