@@ -106,6 +106,8 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
         w.walls
             .push(Wall::plane("y+", DVec3::new(0.0, hw, 0.0), -DVec3::Y, 0));
     }
+    // The benchmark has the pool to itself: its force passes are served by a spinning team.
+    w.set_spinning_team(true);
     let n = w.balls.len();
     let (secs, rebuilds) = pool.install(|| -> Result<(f64, u64)> {
         // Set-up (lists, first forces) outside the timed loop, as the peers' `run 0`.

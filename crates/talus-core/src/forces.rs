@@ -21,8 +21,10 @@ mod linear;
 mod schedule;
 #[cfg(target_arch = "x86_64")]
 mod simd;
+mod team;
 use schedule::Pass;
 pub(crate) use schedule::Schedule;
+pub(crate) use team::Team;
 #[cfg(test)]
 pub(crate) mod testkit;
 

@@ -220,6 +220,10 @@ pub struct World<D: Dim> {
     /// How the force passes' items are shared among the threads (see `forces::Schedule`).
     #[serde(skip)]
     schedule: crate::forces::Schedule,
+    /// Whether a chain of cycles serves its force passes by a spinning team of the pool's
+    /// threads (`forces::Team`; see [`World::set_spinning_team`]).
+    #[serde(skip)]
+    spinning_team: bool,
 }
 
 /// How far a drift took the balls from their reference positions.
@@ -276,6 +280,7 @@ impl<D: Dim> World<D> {
             unused: Default::default(),
             wall_sums: vec![],
             schedule: Default::default(),
+            spinning_team: false,
         }
     }
 
@@ -802,11 +807,36 @@ impl<D: Dim> World<D> {
     /// returns, so an error leaves them as `step` would.
     pub fn cycle(&mut self, n: u64) -> Result<(), StepError> {
         self.begin_chain(n);
-        for s in 0..n {
-            self.advance(s + 1 < n)?;
+        self.with_team(n, |w| {
+            for s in 0..n {
+                w.advance(s + 1 < n)?;
+            }
+            debug_assert!(!w.pending);
+            Ok(())
+        })
+    }
+
+    /// Let chains of cycles ([`World::cycle`], [`World::cycle_until`]) serve their force
+    /// passes by a team of the pool's threads that spin between the passes, rather than by
+    /// rayon tasks, whose idle threads sleep and take microseconds to wake. Spinning keeps
+    /// every thread of the pool busy for the chain's length, so set it only for a world that
+    /// has the pool to itself (not for worlds cycled in parallel, see `forces::Team`). The
+    /// results are the same bits either way.
+    pub fn set_spinning_team(&mut self, on: bool) {
+        self.spinning_team = on;
+    }
+
+    /// Run `body` with a spinning team where one is asked for, the chain is long enough for
+    /// a wake to matter and the pool has another thread.
+    fn with_team<R: Send>(&mut self, n: u64, body: impl FnOnce(&mut Self) -> R + Send) -> R
+    where
+        D: Send,
+    {
+        if self.spinning_team && n > 2 && rayon::current_num_threads() > 1 {
+            crate::forces::Team::lead(|| body(self))
+        } else {
+            body(self)
         }
-        debug_assert!(!self.pending);
-        Ok(())
     }
 
     /// Run at most n cycles (at least one), stopping after the first that ends at a time
@@ -814,19 +844,25 @@ impl<D: Dim> World<D> {
     /// same bits as calls of [`World::step`] until the same condition: the time a cycle ends
     /// at is known before its gather (`time + dt`, the very addition the cycle makes), so the
     /// gather knows whether another cycle follows.
-    pub fn cycle_until(&mut self, n: u64, stop: impl Fn(f64) -> bool) -> Result<u64, StepError> {
+    pub fn cycle_until(
+        &mut self,
+        n: u64,
+        stop: impl Fn(f64) -> bool + Sync,
+    ) -> Result<u64, StepError> {
         self.begin_chain(n);
-        let mut done = 0;
-        while done < n.max(1) {
-            let last = done + 1 >= n || !self.primed || stop(self.time + self.dt);
-            self.advance(!last)?;
-            done += 1;
-            if stop(self.time) {
-                break;
+        self.with_team(n, |w| {
+            let mut done = 0;
+            while done < n.max(1) {
+                let last = done + 1 >= n || !w.primed || stop(w.time + w.dt);
+                w.advance(!last)?;
+                done += 1;
+                if stop(w.time) {
+                    break;
+                }
             }
-        }
-        debug_assert!(!self.pending);
-        Ok(done)
+            debug_assert!(!w.pending);
+            Ok(done)
+        })
     }
 
     /// Measure the balls' constants for a chain of n fused cycles: only a chain of three or

@@ -9,6 +9,7 @@
 //! Which thread runs an item changes no result: its work is the same whoever runs it, and
 //! the results are taken in item order.
 
+use super::team::Team;
 use crate::shared::SharedMut;
 use rayon::prelude::*;
 
@@ -55,12 +56,26 @@ impl Schedule {
             // No other thread to share with: the same loop without a parallel region.
             return (0..items).map(|b| timed(b, &times)).collect();
         }
+        let share =
+            |t: usize| -> Vec<R> { (cuts[t]..cuts[t + 1]).map(|b| timed(b, &times)).collect() };
+        // A chain with a team hands the shares to its spinning helpers.
+        let led = Team::with_lead(|team| {
+            let team = team.filter(|t| t.shares() == threads)?;
+            let mut parts: Vec<Option<Vec<R>>> = (0..threads).map(|_| None).collect();
+            let slots = SharedMut::new(parts.as_mut_slice());
+            // SAFETY: share t writes slot t alone.
+            team.run(&|t| unsafe { *slots.get(t) = Some(share(t)) });
+            Some(parts.into_iter().flatten().flatten().collect())
+        });
+        if let Some(r) = led {
+            return r;
+        }
         // One task per share; rayon runs them where it likes (and inside a caller's own
         // parallel work, where the pool is busy, as it can).
         let parts: Vec<Vec<R>> = (0..threads)
             .into_par_iter()
             .with_max_len(1)
-            .map(|t| (cuts[t]..cuts[t + 1]).map(|b| timed(b, &times)).collect())
+            .map(share)
             .collect();
         parts.into_iter().flatten().collect()
     }

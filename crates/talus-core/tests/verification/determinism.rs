@@ -154,6 +154,17 @@ fn run_linear(threads: usize, composed: bool) -> (u64, usize) {
 
 /// State hash and touching pairs of an n-ball column after `steps` cycles.
 fn run_column(n: usize, steps: u64, threads: usize, composed: bool) -> (u64, usize) {
+    run_column_with(n, steps, threads, composed, false)
+}
+
+/// As [`run_column`]; `team`: the chain's force passes are served by a spinning team.
+fn run_column_with(
+    n: usize,
+    steps: u64,
+    threads: usize,
+    composed: bool,
+    team: bool,
+) -> (u64, usize) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -161,6 +172,7 @@ fn run_column(n: usize, steps: u64, threads: usize, composed: bool) -> (u64, usi
     pool.install(|| {
         let mut w = column_of(n);
         w.composed_law_only = composed;
+        w.set_spinning_team(team);
         w.cycle(steps).unwrap();
         assert!(
             w.ball_contacts().cross_block_pairs() > 100,
@@ -193,6 +205,14 @@ fn specialised_linear_law_and_threads_are_bit_identical() {
     assert_eq!(a, b, "specialised law: 1 and 2 threads differ");
     assert_eq!(a, c, "specialised and composed laws differ");
     assert_eq!(c, d, "composed law: 1 and 2 threads differ");
+    // A spinning team shares the passes as the rayon tasks do (list rebuilds, whose
+    // parallel parts its helpers take up, included), on two and three threads.
+    for threads in [2, 3] {
+        for composed in [false, true] {
+            let (t, _) = run_column_with(2600, 1500, threads, composed, true);
+            assert_eq!(t, a, "{threads} threads with a team (composed: {composed})");
+        }
+    }
 }
 
 /// The bits of everything a cycle leaves in the ball arrays, the counters and the ledger.
