@@ -479,6 +479,8 @@ fn run_loop<D: Dim>(
             budget.min(CHUNK)
         };
         let before = w.steps;
+        // A run has the pool to itself: a chunk's force passes are served by a spinning team.
+        w.set_spinning_team(true);
         let ran = {
             let st = &*st;
             w.cycle_until(chunk, |t| event_at(sc, st, end, t))
