@@ -643,6 +643,145 @@ unsafe fn kernel<const MAG: bool>(
     _mm256_movemask_pd(large) == 0
 }
 
+/// What the law of four contacts reads of their geometry and history: the unit normal, the
+/// gap, the relative velocity at the contact, the spin about the normal, the shear force
+/// held and whether it was active.
+#[derive(Clone, Copy)]
+struct Contact4 {
+    n: V3,
+    gap: V,
+    vc: V3,
+    spin_n: V,
+    fs0: V3,
+    was_active: V,
+}
+
+/// The specialised linear law (`linear_force`, operation for operation) of four contacts
+/// with the law numbers `pv`: the shear force held turned with the contact plane
+/// (`D3::follow_plane`), then the normal and shear forces. `radii` gives the radius of the
+/// contact area and the length of the deformability method (only asked for with it), `mass`
+/// the contact's mass for dashpots by ratio (likewise). Returns the force on the second
+/// body, the new shear force and the sliding lanes.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn law4(
+    t: &SimdTable,
+    pv: &[V; 5],
+    c: Contact4,
+    vdt: V,
+    radii: impl FnOnce() -> (V, V),
+    mass: impl FnOnce() -> V,
+) -> (V3, V3, V) {
+    let Contact4 {
+        n,
+        gap,
+        vc,
+        spin_n,
+        fs0,
+        was_active,
+    } = c;
+    let zero = _mm256_setzero_pd();
+    let one = splat(1.0);
+    let half = splat(0.5);
+    let l2 = fs0.dot(fs0);
+    let vn0 = fs0.dot(n);
+    let grow = add(one, _mm256_div_pd(mul(mul(half, vn0), vn0), l2));
+    let p = fs0.sub(n.scale(vn0)).scale(grow);
+    let twist = mul(spin_n, vdt);
+    let a2 = mul(twist, twist);
+    let mut cos = sub(one, mul(half, a2));
+    let mut sin = mul(twist, sub(one, _mm256_div_pd(a2, splat(6.0))));
+    let abs = _mm256_andnot_pd(splat(-0.0), twist);
+    let small = _mm256_cmp_pd::<_CMP_LT_OQ>(abs, splat(1e-3));
+    if _mm256_movemask_pd(small) != 0b1111 {
+        let mut tw = [0.0; 4];
+        let (mut c, mut sn) = ([0.0; 4], [0.0; 4]);
+        _mm256_storeu_pd(tw.as_mut_ptr(), twist);
+        _mm256_storeu_pd(c.as_mut_ptr(), cos);
+        _mm256_storeu_pd(sn.as_mut_ptr(), sin);
+        for l in 0..4 {
+            // The scalar law's test, NaN included: outside `abs < 1e-3`.
+            if tw[l].abs().partial_cmp(&1e-3) != Some(std::cmp::Ordering::Less) {
+                (sn[l], c[l]) = tw[l].sin_cos();
+            }
+        }
+        cos = lanes(c);
+        sin = lanes(sn);
+    }
+    let turned = p.scale(cos).add(n.cross(p).scale(sin));
+    let untwisted = _mm256_cmp_pd::<_CMP_EQ_OQ>(twist, zero);
+    let followed = turned.pick(p, untwisted);
+    let empty = _mm256_cmp_pd::<_CMP_EQ_OQ>(l2, zero);
+    let followed = followed.pick(fs0, empty);
+    let vzero = V3 {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
+    let fs_old = vzero.pick(followed, was_active);
+
+    // The law (linear_force), operation for operation.
+    let param = |c: usize| pv[c];
+    let overlap = neg(gap);
+    let vn = vc.dot(n);
+    let ddn = mul(neg(vn), vdt);
+    let vt = vc.sub(n.scale(vn));
+    let dds = vt.scale(vdt);
+    let c = if t.activation {
+        let fresh_approach = _mm256_andnot_pd(was_active, _mm256_cmp_pd::<_CMP_GT_OQ>(ddn, zero));
+        pick(
+            one,
+            _mm256_min_pd(_mm256_div_pd(overlap, ddn), one),
+            fresh_approach,
+        )
+    } else {
+        one
+    };
+    let (kn, ks) = if t.deformability {
+        let (emod, kratio) = (param(0), param(1));
+        let (r, l) = radii();
+        let area = mul(mul(splat(std::f64::consts::PI), r), r);
+        let kn = _mm256_div_pd(mul(area, emod), l);
+        (kn, _mm256_div_pd(kn, kratio))
+    } else {
+        (param(0), param(1))
+    };
+    let fn_el = _mm256_max_pd(mul(kn, overlap), zero);
+    let fs_trial = fs_old.sub(dds.scale(mul(ks, c)));
+    let (cn, cs) = if t.ratio {
+        let m = mass();
+        (
+            mul(mul(splat(2.0), param(3)), _mm256_sqrt_pd(mul(m, kn))),
+            mul(mul(splat(2.0), param(4)), _mm256_sqrt_pd(mul(m, ks))),
+        )
+    } else {
+        (param(3), param(4))
+    };
+    let mut fdn = mul(neg(cn), vn);
+    if t.no_tension {
+        let pulls = _mm256_cmp_pd::<_CMP_LT_OQ>(add(fn_el, fdn), zero);
+        fdn = pick(fdn, neg(fn_el), pulls);
+    }
+    let damped = _mm256_cmp_pd::<_CMP_GT_OQ>(cs, zero);
+    let mut fds = vzero.pick(vt.scale(neg(cs)), damped);
+    let fn_lim = if t.total_basis {
+        add(fn_el, fdn)
+    } else {
+        fn_el
+    };
+    let fs_max = mul(param(2), _mm256_max_pd(fn_lim, zero));
+    let t2 = fs_trial.dot(fs_trial);
+    let sliding = _mm256_cmp_pd::<_CMP_GT_OQ>(t2, mul(fs_max, fs_max));
+    let shrink = _mm256_and_pd(sliding, _mm256_cmp_pd::<_CMP_GT_OQ>(t2, zero));
+    let capped = fs_trial.scale(_mm256_div_pd(fs_max, _mm256_sqrt_pd(t2)));
+    let fs = fs_trial.pick(capped, shrink);
+    if t.slip_limited {
+        fds = fds.pick(vzero, sliding);
+    }
+    let f = n.scale(add(fn_el, fdn)).add(fs).add(fds);
+    (f, fs, sliding)
+}
+
 /// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers. Returns the
 /// lanes whose shares (force, both torques) are not all within [`super::BOUND`], NaN
 /// included.
@@ -716,102 +855,26 @@ unsafe fn group<const MAG: bool>(
         }
     };
     let was_active = lanes([act(0), act(1), act(2), act(3)]);
-    let l2 = fs0.dot(fs0);
-    let vn0 = fs0.dot(n);
-    let grow = add(one, _mm256_div_pd(mul(mul(half, vn0), vn0), l2));
-    let p = fs0.sub(n.scale(vn0)).scale(grow);
-    let twist = mul(spin_n, vdt);
-    let a2 = mul(twist, twist);
-    let mut cos = sub(one, mul(half, a2));
-    let mut sin = mul(twist, sub(one, _mm256_div_pd(a2, splat(6.0))));
-    let abs = _mm256_andnot_pd(splat(-0.0), twist);
-    let small = _mm256_cmp_pd::<_CMP_LT_OQ>(abs, splat(1e-3));
-    if _mm256_movemask_pd(small) != 0b1111 {
-        let mut tw = [0.0; 4];
-        let (mut c, mut sn) = ([0.0; 4], [0.0; 4]);
-        _mm256_storeu_pd(tw.as_mut_ptr(), twist);
-        _mm256_storeu_pd(c.as_mut_ptr(), cos);
-        _mm256_storeu_pd(sn.as_mut_ptr(), sin);
-        for l in 0..4 {
-            // The scalar law's test, NaN included: outside `abs < 1e-3`.
-            if tw[l].abs().partial_cmp(&1e-3) != Some(std::cmp::Ordering::Less) {
-                (sn[l], c[l]) = tw[l].sin_cos();
-            }
-        }
-        cos = lanes(c);
-        sin = lanes(sn);
-    }
-    let turned = p.scale(cos).add(n.cross(p).scale(sin));
-    let untwisted = _mm256_cmp_pd::<_CMP_EQ_OQ>(twist, zero);
-    let followed = turned.pick(p, untwisted);
-    let empty = _mm256_cmp_pd::<_CMP_EQ_OQ>(l2, zero);
-    let followed = followed.pick(fs0, empty);
+    let (f, fs, sliding) = law4(
+        t,
+        pv,
+        Contact4 {
+            n,
+            gap,
+            vc,
+            spin_n,
+            fs0,
+            was_active,
+        },
+        vdt,
+        || (_mm256_min_pd(ri, rj), add(ri, rj)),
+        || _mm256_div_pd(mul(mi, mj), add(mi, mj)),
+    );
     let vzero = V3 {
         x: zero,
         y: zero,
         z: zero,
     };
-    let fs_old = vzero.pick(followed, was_active);
-
-    // The law (linear_force), operation for operation.
-    let param = |c: usize| pv[c];
-    let overlap = neg(gap);
-    let vn = vc.dot(n);
-    let ddn = mul(neg(vn), vdt);
-    let vt = vc.sub(n.scale(vn));
-    let dds = vt.scale(vdt);
-    let c = if t.activation {
-        let fresh_approach = _mm256_andnot_pd(was_active, _mm256_cmp_pd::<_CMP_GT_OQ>(ddn, zero));
-        pick(
-            one,
-            _mm256_min_pd(_mm256_div_pd(overlap, ddn), one),
-            fresh_approach,
-        )
-    } else {
-        one
-    };
-    let (kn, ks) = if t.deformability {
-        let (emod, kratio) = (param(0), param(1));
-        let r = _mm256_min_pd(ri, rj);
-        let area = mul(mul(splat(std::f64::consts::PI), r), r);
-        let kn = _mm256_div_pd(mul(area, emod), add(ri, rj));
-        (kn, _mm256_div_pd(kn, kratio))
-    } else {
-        (param(0), param(1))
-    };
-    let fn_el = _mm256_max_pd(mul(kn, overlap), zero);
-    let fs_trial = fs_old.sub(dds.scale(mul(ks, c)));
-    let (cn, cs) = if t.ratio {
-        let m = _mm256_div_pd(mul(mi, mj), add(mi, mj));
-        (
-            mul(mul(splat(2.0), param(3)), _mm256_sqrt_pd(mul(m, kn))),
-            mul(mul(splat(2.0), param(4)), _mm256_sqrt_pd(mul(m, ks))),
-        )
-    } else {
-        (param(3), param(4))
-    };
-    let mut fdn = mul(neg(cn), vn);
-    if t.no_tension {
-        let pulls = _mm256_cmp_pd::<_CMP_LT_OQ>(add(fn_el, fdn), zero);
-        fdn = pick(fdn, neg(fn_el), pulls);
-    }
-    let damped = _mm256_cmp_pd::<_CMP_GT_OQ>(cs, zero);
-    let mut fds = vzero.pick(vt.scale(neg(cs)), damped);
-    let fn_lim = if t.total_basis {
-        add(fn_el, fdn)
-    } else {
-        fn_el
-    };
-    let fs_max = mul(param(2), _mm256_max_pd(fn_lim, zero));
-    let t2 = fs_trial.dot(fs_trial);
-    let sliding = _mm256_cmp_pd::<_CMP_GT_OQ>(t2, mul(fs_max, fs_max));
-    let shrink = _mm256_and_pd(sliding, _mm256_cmp_pd::<_CMP_GT_OQ>(t2, zero));
-    let capped = fs_trial.scale(_mm256_div_pd(fs_max, _mm256_sqrt_pd(t2)));
-    let fs = fs_trial.pick(capped, shrink);
-    if t.slip_limited {
-        fds = fds.pick(vzero, sliding);
-    }
-    let f = n.scale(add(fn_el, fdn)).add(fs).add(fds);
     let ti = ai.cross(f.neg()).sub(vzero);
     let tj = aj.cross(f).add(vzero);
 
@@ -825,7 +888,7 @@ unsafe fn group<const MAG: bool>(
     // The overlap watch's test, as the scalar loop's: overlap against the smaller radius.
     let rr = pick(rj, ri, _mm256_cmp_pd::<_CMP_LE_OQ>(ri, rj));
     let over = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(
-        overlap,
+        neg(gap),
         mul(splat(overlap_limit), rr),
     ));
     s.group_mut(q).over = over as u8;
