@@ -1521,6 +1521,9 @@ pub(crate) struct WallPass<'a, D: Dim> {
     ents: SharedMut<WallContact<D>>,
     sums: SharedMut<WallSum<D>>,
     walls: WallsNow<'a, D>,
+    /// The plane contacts of spheres four at a time, where the processor and the law allow.
+    #[cfg(target_arch = "x86_64")]
+    planes4: Option<simd::planes::Planes>,
 }
 
 /// What [`WallPass`] is made from: the wall contacts, the walls and the per-entry sums.
@@ -1541,11 +1544,46 @@ impl<'a, D: Dim> WallPass<'a, D> {
         if wc.start.len() != n + 1 || wc.entries.is_empty() {
             return None;
         }
+        let now = WallsNow::new(walls, p);
+        #[cfg(target_arch = "x86_64")]
+        let planes4 = (std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
+            && simd::available()
+            && now.plane_path)
+            .then(|| now.linear.as_ref().and_then(simd::SimdTable::new))
+            .flatten()
+            .map(|t| {
+                // SAFETY: D is D3 (checked above).
+                let w3 = unsafe { &*(walls as *const [Wall<D>] as *const [Wall<crate::math::D3>]) };
+                simd::planes::Planes::new(t, w3)
+            });
         Some(WallPass {
             start: &wc.start,
             ents: SharedMut::new(&mut wc.entries),
             sums: SharedMut::new(wall_sums.as_mut_slice()),
-            walls: WallsNow::new(walls, p),
+            walls: now,
+            #[cfg(target_arch = "x86_64")]
+            planes4,
+        })
+    }
+
+    /// The balls of lo..hi that have wall candidates, each with the range of its entries.
+    /// Most balls have none: runs of eight such balls are passed over at once.
+    fn candidates(&self, lo: usize, hi: usize) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        let st = &self.start[lo..=hi];
+        let mut o = 0;
+        std::iter::from_fn(move || {
+            while o < hi - lo {
+                if o + 8 <= hi - lo && st[o] == st[o + 8] {
+                    o += 8;
+                    continue;
+                }
+                let (b, s, e) = (lo + o, st[o] as usize, st[o + 1] as usize);
+                o += 1;
+                if e > s {
+                    return Some((b, s, e));
+                }
+            }
+            None
         })
     }
 
@@ -1563,38 +1601,57 @@ impl<'a, D: Dim> WallPass<'a, D> {
         lo: usize,
         hi: usize,
     ) -> (OverlapWatch, bool) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(pl) = &self.planes4 {
+            // SAFETY: `planes4` is made for D3 alone (so the views have D3's types) where the
+            // processor has AVX2; balls lo..hi are this task's (the caller's condition).
+            return simd::planes::run(
+                &*(self as *const Self as *const WallPass<'_, crate::math::D3>),
+                pl,
+                &*(xr as *const [(D::Vector, f64)] as *const [(glam::DVec3, f64)]),
+                &*(kin as *const [Kin<D>] as *const [Kin<crate::math::D3>]),
+                &*(p as *const ForceParams<D> as *const ForceParams<crate::math::D3>),
+                lo,
+                hi,
+            );
+        }
         let mut watch = OverlapWatch::default();
         let mut bounded = true;
-        // Most balls touch no wall: runs of eight such balls are passed over at once.
-        let st = &self.start[lo..=hi];
-        let mut o = 0;
-        while o < hi - lo {
-            if o + 8 <= hi - lo && st[o] == st[o + 8] {
-                o += 8;
-                continue;
-            }
-            let (b, s, e) = (lo + o, st[o] as usize, st[o + 1] as usize);
-            o += 1;
-            if e == s {
-                continue;
-            }
-            let (x, r) = xr[b];
-            let k = &kin[b];
-            let ball = BallNow {
-                x,
-                r,
-                m: k.mass,
-                v: k.vel,
-                w: k.spin,
-                mat: k.material as u16,
-            };
-            // SAFETY: ball b's entries s..e and its sum slot s belong to this task.
-            let ents = self.ents.range(s, e);
-            let (fw, mw) = one_ball_walls(b, &ball, &self.walls, ents, p, &mut watch);
+        for (b, s, e) in self.candidates(lo, hi) {
+            let (fw, mw) = self.one_ball(b, s..e, xr, kin, p, &mut watch);
             bounded &= within_bound(fw) && within_bound(mw);
             *self.sums.get(s) = (fw, mw, 0.0);
         }
         (watch, bounded)
+    }
+
+    /// Ball b's wall contacts (its entries `ents`) by the scalar path; returns its wall force
+    /// and moment.
+    ///
+    /// # Safety
+    /// Ball b's entries must belong to the calling task alone.
+    #[inline]
+    unsafe fn one_ball(
+        &self,
+        b: usize,
+        ents: std::ops::Range<usize>,
+        xr: &[(D::Vector, f64)],
+        kin: &[Kin<D>],
+        p: &ForceParams<D>,
+        watch: &mut OverlapWatch,
+    ) -> (D::Vector, D::Ang) {
+        let (x, r) = xr[b];
+        let k = &kin[b];
+        let ball = BallNow {
+            x,
+            r,
+            m: k.mass,
+            v: k.vel,
+            w: k.spin,
+            mat: k.material as u16,
+        };
+        let ents = self.ents.range(ents.start, ents.end);
+        one_ball_walls(b, &ball, &self.walls, ents, p, watch)
     }
 }
 

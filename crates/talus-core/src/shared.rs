@@ -28,6 +28,9 @@ impl<T> SharedMut<T> {
     }
     /// The first element, for accesses of indices that no other task touches meanwhile.
     #[inline]
+    pub(crate) fn len(&self) -> usize {
+        self.len
+    }
     pub(crate) fn as_mut_ptr(&self) -> *mut T {
         self.ptr
     }

@@ -30,6 +30,8 @@ use std::arch::x86_64::*;
 
 use super::linear::{LinearLaw, LinearTable};
 
+pub(super) mod planes;
+
 /// Whether this processor runs the kernel.
 pub(crate) fn available() -> bool {
     is_x86_feature_detected!("avx2")
@@ -782,6 +784,51 @@ unsafe fn law4(
     (f, fs, sliding)
 }
 
+/// The histories of four contacts: the shear forces held, the flags, and the lanes that
+/// were active. Each record is read as a row of four by a plain load (a masked one costs
+/// several on AMD Zen 3): the shear force, then the flags' word, which the row's use ignores.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn held4(h: [*mut ContactHistory<D3>; 4]) -> (V3, [u8; 4], V) {
+    let row = |l: usize| _mm256_loadu_pd(h[l] as *const f64);
+    let [x, y, z, _] = transpose(row(0), row(1), row(2), row(3));
+    let flags: [u8; 4] = std::array::from_fn(|l| (*h[l]).flags);
+    let act = |l: usize| {
+        if flags[l] & ACTIVE != 0 {
+            f64::from_bits(u64::MAX)
+        } else {
+            0.0
+        }
+    };
+    (
+        V3 { x, y, z },
+        flags,
+        lanes([act(0), act(1), act(2), act(3)]),
+    )
+}
+
+/// Write four new histories (shear force `fs`, active, sliding where `sliding`, the bond
+/// flag of `old_flags` kept), each record whole by one plain store: the shear force, then the
+/// flags in the low byte of the fourth number (little-endian) and zeros in the record's
+/// padding. Lanes may repeat a record whose inputs were all read: it is written the same
+/// numbers again.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn store4(h: [*mut ContactHistory<D3>; 4], fs: V3, sliding: V, old_flags: [u8; 4]) {
+    let kept = |l: usize| (ACTIVE | (old_flags[l] & BONDED)) as i64;
+    let flags = _mm256_or_si256(
+        _mm256_setr_epi64x(kept(0), kept(1), kept(2), kept(3)),
+        _mm256_and_si256(
+            _mm256_castpd_si256(sliding),
+            _mm256_set1_epi64x(SLIDING as i64),
+        ),
+    );
+    let rows = transpose(fs.x, fs.y, fs.z, _mm256_castsi256_pd(flags));
+    for l in 0..4 {
+        _mm256_storeu_pd(h[l] as *mut f64, rows[l]);
+    }
+}
+
 /// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers. Returns the
 /// lanes whose shares (force, both torques) are not all within [`super::BOUND`], NaN
 /// included.
@@ -836,25 +883,7 @@ unsafe fn group<const MAG: bool>(
     let spin_n = mul(half, wi.add(wj).dot(n));
 
     // History: the shear force turned with the contact plane (D3::follow_plane).
-    let h = |l: usize| &*(hist.add(bk[l]) as *const ContactHistory<D3>);
-    // Each history's record as a row of four, by a plain load (a masked one costs several
-    // on AMD Zen 3): the shear force, then the flags' word, which the row's use ignores.
-    let row = |l: usize| _mm256_loadu_pd(hist.add(bk[l]) as *const f64);
-    let [fx, fy, fz, _] = transpose(row(0), row(1), row(2), row(3));
-    let fs0 = V3 {
-        x: fx,
-        y: fy,
-        z: fz,
-    };
-    let old_flags = [h(0).flags, h(1).flags, h(2).flags, h(3).flags];
-    let act = |l: usize| {
-        if old_flags[l] & ACTIVE != 0 {
-            f64::from_bits(u64::MAX)
-        } else {
-            0.0
-        }
-    };
-    let was_active = lanes([act(0), act(1), act(2), act(3)]);
+    let (fs0, old_flags, was_active) = held4(std::array::from_fn(|l| hist.add(bk[l])));
     let (f, fs, sliding) = law4(
         t,
         pv,
@@ -896,18 +925,12 @@ unsafe fn group<const MAG: bool>(
     // inputs were all read above, so it writes the same numbers to the same history again.
     // Each record whole, by one plain store: the shear force, then the flags in the low
     // byte of the fourth number (little-endian) and zeros in the record's padding.
-    let kept = |l: usize| (ACTIVE | (old_flags[l] & BONDED)) as i64;
-    let flags = _mm256_or_si256(
-        _mm256_setr_epi64x(kept(0), kept(1), kept(2), kept(3)),
-        _mm256_and_si256(
-            _mm256_castpd_si256(sliding),
-            _mm256_set1_epi64x(SLIDING as i64),
-        ),
+    store4(
+        std::array::from_fn(|l| hist.add(bk[l])),
+        fs,
+        sliding,
+        old_flags,
     );
-    let rows = transpose(fs.x, fs.y, fs.z, _mm256_castsi256_pd(flags));
-    for l in 0..4 {
-        _mm256_storeu_pd(hist.add(bk[l]) as *mut f64, rows[l]);
-    }
     // |fx| + |fy| + |fz|: a NaN or an infinity carries over. (The torques are the force
     // times lever arms no longer than the distance of the centres, so bounded with it.)
     let a = |x: V| _mm256_andnot_pd(splat(-0.0), x);

@@ -571,3 +571,104 @@ fn cycle_stops_on_an_overflow_where_step_does() {
         assert_eq!(full_state(&a), full_state(&b), "floor: {floor}");
     }
 }
+
+/// Balls of two materials in a box of five planes (one of them moving and spinning) with a
+/// table of three materials: the plane contacts that the wall pass evaluates four at a time
+/// give the bits of the scalar contacts of `composed_law_only`, on two threads, for both
+/// shapes of the linear law (given stiffnesses with absolute dashpots, as the benchmark;
+/// the deformability method with damping ratios and no tension).
+#[test]
+fn plane_contacts_four_at_a_time_take_the_scalar_bits() {
+    for shape in 0..2 {
+        let law = |k: f64, mu: f64| {
+            if shape == 0 {
+                ContactModel::linear(k, 0.7 * k, mu).with_dashpot(Dashpot {
+                    coefficients: DashpotCoefficients::Absolute {
+                        normal: 5e-2 * k.sqrt(),
+                        shear: 2e-2 * k.sqrt(),
+                    },
+                    normal_no_tension: false,
+                    shear_slip_limited: false,
+                })
+            } else {
+                ContactModel::linear_deformability(100.0 * k, 1.5, mu)
+                    .with_dashpot(Dashpot::pfc(0.3, 0.2, 3))
+            }
+        };
+        let make = |composed: bool| {
+            let mut table = ContactTable::uniform(3, law(1e5, 0.5));
+            for (a, b, k, mu) in [(0, 1, 2e5, 0.3), (1, 1, 5e4, 0.6), (0, 2, 3e5, 0.4)] {
+                table.set(a, b, law(k, mu));
+            }
+            table.set(1, 2, law(8e4, 0.2));
+            let mut w = World::<D3>::new(table);
+            w.timestep = Timestep::Auto { safety: 0.5 };
+            w.gravity = DVec3::new(0.0, 0.0, -9.81);
+            w.skin = 0.002;
+            w.composed_law_only = composed;
+            let mut s = 11u64;
+            for k in 0..400 {
+                let (ix, iy, iz) = (k % 6, (k / 6) % 6, k / 36);
+                let p = DVec3::new(
+                    0.02 * ix as f64 - 0.05,
+                    0.02 * iy as f64 - 0.05,
+                    0.01 + 0.02 * iz as f64,
+                );
+                let r = 0.006 + 0.003 * lcg(&mut s);
+                let i = w.balls.add(p, r, 2600.0, (k % 2) as u16) as usize;
+                w.balls.vel[i] = DVec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, -lcg(&mut s));
+                w.balls.spin[i] = DVec3::new(lcg(&mut s) - 0.5, lcg(&mut s), -0.3) * 20.0;
+            }
+            for (name, p, n, mat) in [
+                ("floor", DVec3::ZERO, DVec3::Z, 2),
+                ("x-", DVec3::new(-0.062, 0.0, 0.0), DVec3::X, 1),
+                ("x+", DVec3::new(0.062, 0.0, 0.0), -DVec3::X, 2),
+                ("y-", DVec3::new(0.0, -0.062, 0.0), DVec3::Y, 1),
+                ("y+", DVec3::new(0.0, 0.062, 0.0), -DVec3::Y, 1),
+            ] {
+                w.walls.push(Wall::plane(name, p, n, mat));
+            }
+            w.walls[1].set_motion(WallMotion {
+                velocity: Velocity::Constant(DVec3::new(0.02, 0.0, 0.01)),
+                spin: DVec3::new(0.1, 0.0, 0.4),
+                center: DVec3::new(-0.062, 0.0, 0.05),
+            });
+            w
+        };
+        let (mut a, mut b) = (make(false), make(true));
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let (mut touching, mut sliding) = (0, 0);
+        for n in [1, 30, 4, 500, 700, 1500] {
+            two.install(|| a.cycle(n)).unwrap();
+            b.cycle(n).unwrap();
+            assert_eq!(full_state(&a), full_state(&b), "after {} steps", a.steps);
+            let ents = &a.wall_contacts().entries;
+            touching = touching.max(ents.iter().filter(|e| e.hist.is_active()).count());
+            sliding = sliding.max(ents.iter().filter(|e| e.hist.is_sliding()).count());
+            let entry_bits = |w: &World<D3>| -> Vec<u64> {
+                (w.wall_contacts().entries.iter())
+                    .flat_map(|e| {
+                        let v = [e.force, e.point, e.hist.fs];
+                        v.into_iter()
+                            .flat_map(|x| x.to_array().map(f64::to_bits))
+                            .chain([e.hist.flags as u64])
+                            .collect::<Vec<_>>()
+                    })
+                    .collect()
+            };
+            assert_eq!(
+                entry_bits(&a),
+                entry_bits(&b),
+                "wall entries, step {}",
+                a.steps
+            );
+        }
+        assert!(
+            touching > 20 && sliding > 5,
+            "shape {shape}: {touching} plane contacts touching, {sliding} sliding"
+        );
+    }
+}
