@@ -177,27 +177,27 @@ unsafe fn group(
         assert!((ue[l] as usize) < wp.ents.len());
         ents.add(ue[l] as usize)
     };
-    let wall = |l: usize| (*ent(l)).wall as usize;
+    let walls: [usize; 4] = std::array::from_fn(|l| (*ent(l)).wall as usize);
     let [x, y, z, r] = centres(xr, ub);
     let (v, w, m) = kinematics(kin, bb);
-    let hit = |l: usize| _mm256_loadu_pd(s.hit[q + l].as_ptr());
-    let [cx, cy, cz, dist] = transpose(hit(0), hit(1), hit(2), hit(3));
-    let wall_rows = |c: usize| {
-        let row = |l: usize| _mm256_loadu_pd(pl.rows[wall(l)][c].as_ptr());
-        let [x, y, z, _] = transpose(row(0), row(1), row(2), row(3));
-        V3 { x, y, z }
+    let [cx, cy, cz, dist] = rows(std::array::from_fn(|l| s.hit[q + l]));
+    let (vel, spin, center) = (
+        wall_rows(pl, walls, 0),
+        wall_rows(pl, walls, 1),
+        wall_rows(pl, walls, 2),
+    );
+    let law = |l: usize| {
+        let mats = (
+            kin[bb[l]].material as usize,
+            wp.walls.walls[walls[l]].material as usize,
+        );
+        t.params[if t.n == 1 { 0 } else { mats.0 * t.n + mats.1 }]
     };
-    let (vel, spin, center) = (wall_rows(0), wall_rows(1), wall_rows(2));
-    let pv: [V; 5] = if t.n == 1 {
-        t.params[0].map(|x| splat(x))
-    } else {
-        let law = |l: usize| {
-            &t.params
-                [kin[bb[l]].material as usize * t.n + wp.walls.walls[wall(l)].material as usize]
-        };
-        let (a, b, c, d) = (law(0), law(1), law(2), law(3));
-        std::array::from_fn(|k| lanes([a[k], b[k], c[k], d[k]]))
-    };
+    let (l0, l1, l2, l3) = (law(0), law(1), law(2), law(3));
+    let mut pv = [zero; 5];
+    for (k, p) in pv.iter_mut().enumerate() {
+        *p = lanes([l0[k], l1[k], l2[k], l3[k]]);
+    }
     let cp = V3 {
         x: cx,
         y: cy,
@@ -241,6 +241,22 @@ unsafe fn group(
         _mm256_storeu_pd(out[c].as_mut_ptr(), x);
     }
     store4(std::array::from_fn(hist), fs, sliding, old_flags);
+}
+
+/// Four rows of four turned into columns.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn rows(r: [[f64; 4]; 4]) -> [V; 4] {
+    let row = |l: usize| _mm256_loadu_pd(r[l].as_ptr());
+    transpose(row(0), row(1), row(2), row(3))
+}
+
+/// Row c (velocity, spin, centre) of four walls, as columns.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn wall_rows(pl: &Planes, walls: [usize; 4], c: usize) -> V3 {
+    let [x, y, z, _] = rows(std::array::from_fn(|l| pl.rows[walls[l]][c]));
+    V3 { x, y, z }
 }
 
 /// The walk in ball order: each plane ball's contacts summed as `plane_contacts` sums them,
