@@ -98,6 +98,19 @@ fn pair_key(i: u32, j: u32) -> u64 {
     ((i as u64) << 32) | j as u64
 }
 
+/// The largest derived array of the pair list that a rebuild keeps for the next (see
+/// [`BallContacts::free_derived`]): the allocator's mmap threshold (set by the binary), below
+/// which its blocks come from the heap.
+pub const KEEP_BYTES: usize = 2 << 20;
+
+/// `v`'s memory as a vector of n copies of `x`.
+fn reused<T: Clone>(v: &mut Vec<T>, n: usize, x: T) -> Vec<T> {
+    let mut v = std::mem::take(v);
+    v.clear();
+    v.resize(n, x);
+    v
+}
+
 /// Verlet pair candidates i < j with centre distance < r_i + r_j + skin, sorted.
 pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
     let n = pos.len();
@@ -384,13 +397,13 @@ impl<D: Dim> BallContacts<D> {
             v.shrink_to_fit();
         }
         self.hist.shrink_to_fit();
+        let mut ns = reused(&mut self.state, total, 0);
         let this = &*self;
         let dense = !self.extra.is_empty();
         let mut ni = vec![0u32; total];
         let mut nj = vec![0u32; total];
         let mut nh = vec![ContactHistory::<D>::default(); total];
         let mut nx = vec![ContactExtra::<D>::default(); if dense { total } else { 0 }];
-        let mut ns = vec![0u8; total];
         {
             let mut parts = Vec::with_capacity(nr);
             let (mut ri, mut rj, mut rh, mut rs) =
@@ -442,10 +455,22 @@ impl<D: Dim> BallContacts<D> {
     /// Free the slots, their index and the pair states, which a rebuild makes from scratch:
     /// called before the pair search too, so that neither the search nor the merge (where
     /// the memory peak of a rebuild is) holds them. Only a rebuild may follow.
+    ///
+    /// An array no larger than [`KEEP_BYTES`] keeps its memory for the next: the allocator
+    /// serves such blocks from its heap, and one freed there is given back and faulted in
+    /// afresh by the next rebuild (flow20k: about 540 page faults per rebuild, most of the
+    /// slot index's time). Larger ones, which hold the memory peak up, are freed.
     pub(crate) fn free_derived(&mut self) {
-        self.out = Vec::new();
-        self.xslot = Vec::new();
-        self.state = Vec::new();
+        fn empty<T>(v: &mut Vec<T>) {
+            if v.capacity() * std::mem::size_of::<T>() <= KEEP_BYTES {
+                v.clear();
+            } else {
+                *v = Vec::new();
+            }
+        }
+        empty(&mut self.out);
+        empty(&mut self.xslot);
+        empty(&mut self.state);
     }
 
     /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
@@ -483,7 +508,7 @@ impl<D: Dim> BallContacts<D> {
         self.i.resize(total, 0);
         self.j.resize(total, 0);
         self.hist.resize(total, ContactHistory::default());
-        let mut state = vec![0u8; total];
+        let mut state = reused(&mut self.state, total, 0);
         let (ci, cj, ch) = (&mut self.i[..], &mut self.j[..], &mut self.hist[..]);
         let mut w = total;
         let mut put = |w: usize,
@@ -588,7 +613,7 @@ impl<D: Dim> BallContacts<D> {
         let bounds: Vec<(usize, usize)> = (0..np.div_ceil(CHUNK))
             .map(|c| (c * CHUNK, ((c + 1) * CHUNK).min(np)))
             .collect();
-        let mut istart = vec![0u32; nballs + 1];
+        let mut istart = reused(&mut self.start, nballs + 1, 0);
         let last = first_ball(np);
         let mut parts = Vec::with_capacity(bounds.len());
         let mut rest = &mut istart[..last];
@@ -624,7 +649,7 @@ impl<D: Dim> BallContacts<D> {
             })
             .collect();
         istart[last..].fill(np as u32);
-        let mut xstart = vec![0u32; nballs + 1];
+        let mut xstart = reused(&mut self.xstart, nballs + 1, 0);
         for &(_, j) in cross.iter().flatten() {
             xstart[j as usize + 1] += 1;
         }
@@ -632,12 +657,12 @@ impl<D: Dim> BallContacts<D> {
             xstart[b + 1] += xstart[b];
         }
         let mut fill = xstart.clone();
-        let mut xslot = vec![u32::MAX; np];
+        let mut xslot = reused(&mut self.xslot, np, u32::MAX);
         for &(k, j) in cross.iter().flatten() {
             xslot[k as usize] = fill[j as usize];
             fill[j as usize] += 1;
         }
-        self.out = vec![PairForce::default(); xstart[nballs] as usize];
+        self.out = reused(&mut self.out, xstart[nballs] as usize, PairForce::default());
         self.xslot = xslot;
         self.start = istart;
         self.xstart = xstart;
