@@ -833,7 +833,12 @@ impl<D: Dim> World<D> {
         D: Send,
     {
         if self.spinning_team && n > 2 && rayon::current_num_threads() > 1 {
-            crate::forces::Team::lead(|| body(self))
+            crate::forces::Team::lead(|| {
+                self.schedule.led = true;
+                let r = body(self);
+                self.schedule.led = false;
+                r
+            })
         } else {
             body(self)
         }

@@ -25,6 +25,9 @@ pub(crate) enum Pass {
 pub(crate) struct Schedule {
     /// Per pass, per item: the seconds it took when last measured.
     times: [Vec<f64>; 2],
+    /// The passes are this world's in a chain that leads a spinning team ([`Team`]), which
+    /// serves them.
+    pub(crate) led: bool,
 }
 
 impl Schedule {
@@ -60,7 +63,7 @@ impl Schedule {
             |t: usize| -> Vec<R> { (cuts[t]..cuts[t + 1]).map(|b| timed(b, &times)).collect() };
         // A chain with a team hands the shares to its spinning helpers.
         let led = Team::with_lead(|team| {
-            let team = team.filter(|t| t.shares() == threads)?;
+            let team = team.filter(|t| self.led && t.shares() == threads)?;
             let mut parts: Vec<Option<Vec<R>>> = (0..threads).map(|_| None).collect();
             let slots = SharedMut::new(parts.as_mut_slice());
             // SAFETY: share t writes slot t alone.

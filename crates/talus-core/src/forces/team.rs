@@ -14,10 +14,14 @@
 //! where no helper ever starts (a pool busy with other work). Only a share that a helper has
 //! claimed is waited for, and it is being run.
 //!
-//! Because its helpers run pending rayon work, a team must not be used where the pool runs
-//! other teams or long work of its own (worlds cycled in parallel): a helper could then take
-//! up another team's helper and wait on it. [`crate::World`] uses one only when asked to
-//! (`set_spinning_team`), for a world that has the pool to itself.
+//! Because its helpers run pending rayon work, one could take up another team's helper and
+//! spin in it on top of its own, and the two would wait on each other for ever. So the
+//! process leads one team at a time: a chain that starts while another leads one runs on
+//! rayon tasks. The work a helper may take up otherwise (another world's rayon tasks, in a
+//! process that cycles several) only delays its own team's passes, whose caller then runs
+//! the shares itself. A world's passes use the team only where that world leads it
+//! (`Schedule`'s `led`), never a team that its thread happens to lead for another world.
+//! [`crate::World`] leads one only when asked to (`set_spinning_team`).
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering};
@@ -47,6 +51,9 @@ thread_local! {
     static LEAD: Cell<*const Team> = const { Cell::new(std::ptr::null()) };
 }
 
+/// Whether a team is led anywhere in the process (one at a time: see the module's notes).
+static ANY: AtomicBool = AtomicBool::new(false);
+
 impl Team {
     /// Run `body` with a team of the current pool's other threads, when the pool has more
     /// than one; the force passes that `body` runs on this thread use it
@@ -56,7 +63,11 @@ impl Team {
         R: Send,
     {
         let shares = rayon::current_num_threads();
-        if shares < 2 || !LEAD.with(|l| l.get().is_null()) {
+        if shares < 2
+            || ANY
+                .compare_exchange(false, true, Ordering::AcqRel, Ordering::Acquire)
+                .is_err()
+        {
             return body();
         }
         let team = Team {
@@ -79,6 +90,7 @@ impl Team {
                 fn drop(&mut self) {
                     LEAD.with(|l| l.set(std::ptr::null()));
                     self.0.stop.store(true, Ordering::Release);
+                    ANY.store(false, Ordering::Release);
                 }
             }
             let _release = Release(&team);
@@ -196,10 +208,14 @@ mod tests {
     use super::*;
     use std::sync::atomic::AtomicU32;
 
+    /// The process leads one team at a time: these tests take turns, so that each leads one.
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
     /// Every share of every job runs exactly once, with a pool of three threads and without
     /// a team (one thread).
     #[test]
     fn every_share_runs_once() {
+        let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
         for threads in [1, 3] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -238,6 +254,7 @@ mod tests {
     /// A share that panics on a helper raises the panic in the caller, and the team ends.
     #[test]
     fn a_helpers_panic_reaches_the_caller() {
+        let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
@@ -255,6 +272,36 @@ mod tests {
                 })
             })
         });
-        assert!(r.is_err());
+        // The share's own panic (where the caller ran share 1) or the helper's report.
+        let p = r.expect_err("the share's panic must reach the caller");
+        let msg = (p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        assert!(
+            msg == "share 1" || msg.contains("panicked on a helper thread"),
+            "{msg}"
+        );
+        // The team is released: the next chain leads one again.
+        assert!(!ANY.load(Ordering::Acquire));
+    }
+
+    /// While one team is led, a second chain runs without one (its passes on rayon tasks),
+    /// and the first keeps its own.
+    #[test]
+    fn one_team_at_a_time() {
+        let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            Team::lead(|| {
+                assert!(Team::with_lead(|t| t.is_some()));
+                Team::lead(|| assert!(ANY.load(Ordering::Acquire)));
+                // The inner chain led nothing, so the outer team is still this thread's.
+                assert!(Team::with_lead(|t| t.is_some()));
+            })
+        });
+        assert!(!ANY.load(Ordering::Acquire));
     }
 }
