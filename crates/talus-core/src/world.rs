@@ -819,8 +819,9 @@ impl<D: Dim> World<D> {
     /// Let chains of cycles ([`World::cycle`], [`World::cycle_until`]) serve their force
     /// passes by a team of the pool's threads that spin between the passes, rather than by
     /// rayon tasks, whose idle threads sleep and take microseconds to wake. Spinning keeps
-    /// every thread of the pool busy for the chain's length, so set it only for a world that
-    /// has the pool to itself (not for worlds cycled in parallel, see `forces::Team`). The
+    /// every thread of the pool busy for the chain's length, which pays where the world has
+    /// the pool to itself. The process leads one team at a time (see `forces::Team`): where
+    /// several worlds cycle at once, the others' chains run on rayon tasks meanwhile. The
     /// results are the same bits either way.
     pub fn set_spinning_team(&mut self, on: bool) {
         self.spinning_team = on;

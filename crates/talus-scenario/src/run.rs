@@ -369,6 +369,8 @@ fn run_loop<D: Dim>(
     obs: &mut dyn Observer,
 ) -> Result<Outcome> {
     let t_wall = Instant::now();
+    // Each chunk's force passes are served by a spinning team (one per process at a time).
+    w.set_spinning_team(true);
     let out = &opt.out;
     let dim = D::N;
     let mcols = monitors::columns(&st.monitors, dim);
@@ -479,8 +481,6 @@ fn run_loop<D: Dim>(
             budget.min(CHUNK)
         };
         let before = w.steps;
-        // A run has the pool to itself: a chunk's force passes are served by a spinning team.
-        w.set_spinning_team(true);
         let ran = {
             let st = &*st;
             w.cycle_until(chunk, |t| event_at(sc, st, end, t))
