@@ -14,7 +14,7 @@
 use crate::balls::Balls;
 use crate::contact::law::{tangent_stiffness, ContactHistory};
 use crate::contact::{ContactTable, DashpotCoefficients};
-use crate::detect::{find_pairs, BallContacts, WallContacts};
+use crate::detect::{BallContacts, WallContacts};
 use crate::forces::{
     gather, pair_pass, sphere_gather, within_bound, ForceParams, Mirrors, BOUND, TINY,
 };
@@ -322,7 +322,7 @@ impl<D: Dim> World<D> {
         }
         let t1 = Instant::now();
         self.contacts.free_derived();
-        let pairs = find_pairs::<D>(&self.balls.pos, &self.balls.radius, skin);
+        let pairs = (self.contacts).find_pairs(&self.balls.pos, &self.balls.radius, skin);
         let t2 = Instant::now();
         // The merge into the pair list is partly serial: the wall candidates, which do not
         // depend on it, are found meanwhile.

@@ -50,6 +50,9 @@ pub struct BallContacts<D: Dim> {
     /// Per ball b: slots `xstart[b]..xstart[b+1]` of `out` are the pairs with j = b whose
     /// first ball lies in an earlier force block (see [`force_block`]).
     pub(crate) xstart: Vec<u32>,
+    /// The rebuilds' working memory (see [`Room`]).
+    #[serde(skip)]
+    room: Room,
 }
 
 /// One ball–facet contact candidate.
@@ -103,16 +106,77 @@ fn pair_key(i: u32, j: u32) -> u64 {
 /// which its blocks come from the heap.
 pub const KEEP_BYTES: usize = 2 << 20;
 
-/// `v`'s memory as a vector of n copies of `x`.
+/// `v`'s memory as a vector of n copies of `x`. Where it is too small, a fresh block takes
+/// its place (growing it would copy its spent contents) with an eighth more room where that
+/// is kept ([`KEEP_BYTES`]), so that a list that grows by a few pairs does not outgrow it
+/// at the next rebuild.
 fn reused<T: Clone>(v: &mut Vec<T>, n: usize, x: T) -> Vec<T> {
     let mut v = std::mem::take(v);
     v.clear();
+    if v.capacity() < n {
+        let roomy = n + n / 8;
+        let keep = roomy * std::mem::size_of::<T>() <= KEEP_BYTES;
+        v = Vec::with_capacity(if keep { roomy } else { n });
+    }
     v.resize(n, x);
     v
 }
 
 /// Verlet pair candidates i < j with centre distance < r_i + r_j + skin, sorted.
 pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    find_pairs_in::<D>(&mut Room::default(), pos, radius, skin)
+}
+
+/// A rebuild's working arrays, lent from one rebuild to the next where small (see
+/// [`KEEP_BYTES`]): the allocator gives a freed block of the heap's top back to the system,
+/// and the next rebuild faults its pages in afresh, at a few microseconds each (flow20k:
+/// some 300 pages per rebuild). Larger ones are freed as before, so that the memory peaks
+/// of large assemblies do not rise.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Room {
+    /// The search's centres and radii, and balls, in table order.
+    rows: Vec<[f64; 4]>,
+    order: Vec<u32>,
+    /// The pairs each chunk of the search finds.
+    found: Vec<Vec<(u32, u32)>>,
+    /// The counting sort's starts and fill marks (the slot index's fill marks too).
+    start: Vec<u32>,
+    fill: Vec<u32>,
+    /// The sorted candidates, lent to the merge and given back after it.
+    pub(crate) pairs: Vec<(u32, u32)>,
+    /// The cross-block pairs of each chunk of the slot index.
+    cross: Vec<Vec<(u32, u32)>>,
+}
+
+/// `v` emptied, its memory kept where no larger than [`KEEP_BYTES`] (see [`Room`]).
+fn emptied<T>(v: &mut Vec<T>) {
+    if v.capacity() * std::mem::size_of::<T>() <= KEEP_BYTES {
+        v.clear();
+    } else {
+        *v = Vec::new();
+    }
+}
+
+/// Each of `vs` emptied, their memory kept where it adds up to no more than [`KEEP_BYTES`].
+fn emptied_all<T>(vs: &mut Vec<Vec<T>>) {
+    let bytes: usize = vs
+        .iter()
+        .map(|v| v.capacity() * std::mem::size_of::<T>())
+        .sum();
+    if bytes <= KEEP_BYTES {
+        vs.iter_mut().for_each(Vec::clear);
+    } else {
+        vs.clear();
+    }
+}
+
+/// [`find_pairs`] with the working memory of `room`; the result is `room.pairs`' memory.
+pub(crate) fn find_pairs_in<D: Dim>(
+    room: &mut Room,
+    pos: &[D::Vector],
+    radius: &[f64],
+    skin: f64,
+) -> Vec<(u32, u32)> {
     let n = pos.len();
     if n < 2 {
         return vec![];
@@ -126,8 +190,8 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     // put two balls within reach two cells apart.
     let grid = BallGrid::build(&p3, (2.0 * rmax + skin) * (1.0 + 1e-9), D::N);
     match (grid.is_dense(), D::N) {
-        (true, 3) => half_stencil_pairs::<3>(&grid, p3, radius, skin, four_lanes()),
-        (true, _) => half_stencil_pairs::<2>(&grid, p3, radius, skin, four_lanes()),
+        (true, 3) => half_stencil_pairs::<3>(room, &grid, p3, radius, skin, four_lanes()),
+        (true, _) => half_stencil_pairs::<2>(room, &grid, p3, radius, skin, four_lanes()),
         (false, 3) => full_stencil_pairs::<3>(&grid, &p3, radius, skin),
         (false, _) => full_stencil_pairs::<2>(&grid, &p3, radius, skin),
     }
@@ -169,7 +233,7 @@ fn four_lanes() -> bool {
 }
 
 /// The pairs that the balls at sorted positions `balls` find with the balls after them in
-/// the half stencil ([`BallGrid::forward_ranges`]), in the order found: `test(s, run, dst)`
+/// the half stencil ([`BallGrid::forward_ranges`]), into `out` in the order found: `test(s, run, dst)`
 /// writes ball s's pairs within reach among positions `run` to the front of `dst`, which
 /// has room for the run's candidates and four more, and returns how many.
 #[inline(always)]
@@ -177,9 +241,11 @@ fn chunk_pairs(
     grid: &BallGrid,
     rows: &[[f64; 4]],
     balls: std::ops::Range<usize>,
+    out: &mut Vec<(u32, u32)>,
     mut test: impl FnMut(usize, (usize, usize), &mut [(u32, u32)]) -> usize,
-) -> Vec<(u32, u32)> {
-    let mut out = vec![(0u32, 0u32); found_room(balls.len())];
+) {
+    out.clear();
+    out.resize(found_room(balls.len()), (0, 0));
     let mut runs = [(0u32, 0u32); 5];
     let mut len = 0;
     for s in balls {
@@ -194,7 +260,6 @@ fn chunk_pairs(
         }
     }
     out.truncate(len);
-    out
 }
 
 /// The first room for the pairs that a chunk of `balls` balls finds: eight per ball (a dense
@@ -210,6 +275,7 @@ fn found_room(balls: usize) -> usize {
 /// (one contiguous run per row of cells). Pairs come out as found, then are sorted by first
 /// ball with a counting sort and by second ball within each first ball.
 fn half_stencil_pairs<const DIM: usize>(
+    room: &mut Room,
     grid: &BallGrid,
     p3: Cow<[[f64; 3]]>,
     radius: &[f64],
@@ -221,7 +287,7 @@ fn half_stencil_pairs<const DIM: usize>(
     // order; both with three entries of padding, which the four-lane test reads (and masks
     // off) past the last ball.
     const PAD: usize = 3;
-    let mut rows: Vec<[f64; 4]> = Vec::with_capacity(n + PAD);
+    let mut rows = std::mem::take(&mut room.rows);
     grid.order
         .par_iter()
         .with_min_len(4096)
@@ -231,42 +297,45 @@ fn half_stencil_pairs<const DIM: usize>(
         })
         .collect_into_vec(&mut rows);
     rows.extend([[0.0; 4]; PAD]);
-    let mut order = Vec::with_capacity(n + PAD);
+    let mut order = std::mem::take(&mut room.order);
+    order.clear();
     order.extend_from_slice(&grid.order);
     order.extend([0; PAD]);
     // Spent: not held through the search and the sort, near a rebuild's memory peak.
     drop(p3);
     const CHUNK: usize = 1024;
-    let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let balls = c * CHUNK..((c + 1) * CHUNK).min(n);
-            #[cfg(target_arch = "x86_64")]
-            if four_lanes {
-                // SAFETY: AVX2 is present (`four_lanes`); rows and order hold PAD entries of
-                // padding.
-                return unsafe { search4::found::<DIM>(grid, &rows, &order, balls, skin) };
+    let mut found = std::mem::take(&mut room.found);
+    found.resize_with(n.div_ceil(CHUNK), Vec::new);
+    found.truncate(n.div_ceil(CHUNK));
+    found.par_iter_mut().enumerate().for_each(|(c, out)| {
+        let balls = c * CHUNK..((c + 1) * CHUNK).min(n);
+        #[cfg(target_arch = "x86_64")]
+        if four_lanes {
+            // SAFETY: AVX2 is present (`four_lanes`); rows and order hold PAD entries of
+            // padding.
+            return unsafe { search4::found::<DIM>(grid, &rows, &order, balls, skin, out) };
+        }
+        chunk_pairs(grid, &rows, balls, out, |s, (t0, t1), dst| {
+            let [xs, ys, zs, rs] = rows[s];
+            let a = order[s];
+            // Whether a neighbour is within reach is a coin toss in a packing: every
+            // candidate is written, and only those within reach are counted.
+            let mut m = 0;
+            for q in 0..t1 - t0 {
+                let [xt, yt, zt, rt] = rows[t0 + q];
+                let b = order[t0 + q];
+                dst[m] = (a.min(b), a.max(b));
+                m += within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
             }
-            chunk_pairs(grid, &rows, balls, |s, (t0, t1), dst| {
-                let [xs, ys, zs, rs] = rows[s];
-                let a = order[s];
-                // Whether a neighbour is within reach is a coin toss in a packing: every
-                // candidate is written, and only those within reach are counted.
-                let mut m = 0;
-                for q in 0..t1 - t0 {
-                    let [xt, yt, zt, rt] = rows[t0 + q];
-                    let b = order[t0 + q];
-                    dst[m] = (a.min(b), a.max(b));
-                    m += within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
-                }
-                m
-            })
-        })
-        .collect();
-    drop((rows, order));
+            m
+        });
+    });
+    (room.rows, room.order) = (rows, order);
+    emptied(&mut room.rows);
+    emptied(&mut room.order);
     // Counting sort by first ball, found order kept within one; then each ball's few
     // partners sorted.
-    let mut start = vec![0u32; n + 1];
+    let mut start = reused(&mut room.start, n + 1, 0);
     for part in &found {
         for &(i, _) in part {
             start[i as usize + 1] += 1;
@@ -276,15 +345,19 @@ fn half_stencil_pairs<const DIM: usize>(
         start[b + 1] += start[b];
     }
     let total = start[n] as usize;
-    let mut pairs = vec![(0u32, 0u32); total];
-    let mut fill = start.clone();
-    for part in found {
-        for p in part {
+    let mut pairs = reused(&mut room.pairs, total, (0, 0));
+    let mut fill = std::mem::take(&mut room.fill);
+    fill.clone_from(&start);
+    for part in &found {
+        for &p in part {
             pairs[fill[p.0 as usize] as usize] = p;
             fill[p.0 as usize] += 1;
         }
     }
-    drop(fill);
+    room.fill = fill;
+    emptied(&mut room.fill);
+    emptied_all(&mut found);
+    room.found = found;
     const SORT_BALLS: usize = 4096;
     let mut pieces = Vec::with_capacity(n.div_ceil(SORT_BALLS));
     let mut rest = &mut pairs[..];
@@ -301,6 +374,8 @@ fn half_stencil_pairs<const DIM: usize>(
             piece[s..e].sort_unstable_by_key(|p| p.1);
         }
     });
+    room.start = start;
+    emptied(&mut room.start);
     pairs
 }
 
@@ -341,6 +416,12 @@ fn full_stencil_pairs<const DIM: usize>(
 }
 
 impl<D: Dim> BallContacts<D> {
+    /// The pair candidates of a rebuild ([`find_pairs`]), found with the list's working
+    /// memory; hand them to [`BallContacts::rebuild`].
+    pub fn find_pairs(&mut self, pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+        find_pairs_in::<D>(&mut self.room, pos, radius, skin)
+    }
+
     /// Replace the pair list by `pairs` (sorted), carrying history from the old list; old
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
@@ -388,7 +469,7 @@ impl<D: Dim> BallContacts<D> {
             // Every old pair carries into the new list (the usual case: the old list holds
             // only touching and bonded pairs, and a touching pair is a candidate).
             self.merge_in_place(&pairs, total);
-            drop(pairs);
+            self.give_back(pairs);
             self.build_csr(nballs);
             return;
         }
@@ -448,8 +529,14 @@ impl<D: Dim> BallContacts<D> {
         self.hist = nh;
         self.extra = nx;
         self.state = ns;
-        drop(pairs);
+        self.give_back(pairs);
         self.build_csr(nballs);
+    }
+
+    /// The candidates' memory, spent by the merge, back to the working memory.
+    fn give_back(&mut self, mut pairs: Vec<(u32, u32)>) {
+        emptied(&mut pairs);
+        self.room.pairs = pairs;
     }
 
     /// Free the slots, their index and the pair states, which a rebuild makes from scratch:
@@ -461,16 +548,9 @@ impl<D: Dim> BallContacts<D> {
     /// afresh by the next rebuild (flow20k: about 540 page faults per rebuild, most of the
     /// slot index's time). Larger ones, which hold the memory peak up, are freed.
     pub(crate) fn free_derived(&mut self) {
-        fn empty<T>(v: &mut Vec<T>) {
-            if v.capacity() * std::mem::size_of::<T>() <= KEEP_BYTES {
-                v.clear();
-            } else {
-                *v = Vec::new();
-            }
-        }
-        empty(&mut self.out);
-        empty(&mut self.xslot);
-        empty(&mut self.state);
+        emptied(&mut self.out);
+        emptied(&mut self.xslot);
+        emptied(&mut self.state);
     }
 
     /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
@@ -623,12 +703,16 @@ impl<D: Dim> BallContacts<D> {
             parts.push((k0, k1, part));
             rest = tail;
         }
-        let cross: Vec<Vec<(u32, u32)>> = parts
+        let mut cross = std::mem::take(&mut self.room.cross);
+        cross.resize_with(parts.len(), Vec::new);
+        cross.truncate(parts.len());
+        parts
             .into_par_iter()
-            .map(|(k0, k1, part)| {
+            .zip(cross.par_iter_mut())
+            .for_each(|((k0, k1, part), cross)| {
                 let base = first_ball(k0);
                 let mut b = base;
-                let mut cross = Vec::new();
+                cross.clear();
                 let mut end = 0u32;
                 for k in k0..k1 {
                     let (i, j) = (ci[k], cj[k]);
@@ -645,9 +729,7 @@ impl<D: Dim> BallContacts<D> {
                         cross.push((k as u32, j));
                     }
                 }
-                cross
-            })
-            .collect();
+            });
         istart[last..].fill(np as u32);
         let mut xstart = reused(&mut self.xstart, nballs + 1, 0);
         for &(_, j) in cross.iter().flatten() {
@@ -656,12 +738,17 @@ impl<D: Dim> BallContacts<D> {
         for b in 0..nballs {
             xstart[b + 1] += xstart[b];
         }
-        let mut fill = xstart.clone();
+        let mut fill = std::mem::take(&mut self.room.fill);
+        fill.clone_from(&xstart);
         let mut xslot = reused(&mut self.xslot, np, u32::MAX);
         for &(k, j) in cross.iter().flatten() {
             xslot[k as usize] = fill[j as usize];
             fill[j as usize] += 1;
         }
+        self.room.fill = fill;
+        emptied(&mut self.room.fill);
+        emptied_all(&mut cross);
+        self.room.cross = cross;
         self.out = reused(&mut self.out, xstart[nballs] as usize, PairForce::default());
         self.xslot = xslot;
         self.start = istart;
@@ -839,6 +926,9 @@ mod tests {
         }
         let mut g = crate::forces::testkit::Rng(12345);
         let mut rnd = || g.next();
+        // One working memory for every search below: what one search leaves there (larger
+        // or smaller than the next needs) changes nothing of the next.
+        let mut room = Room::default();
         // Balls in a box; two far clusters; a box one cell wide in x (every row of the table
         // one cell, so that a run's end is the next run's start).
         for (far, wide) in [(false, 0.6), (true, 0.6), (false, 0.05)] {
@@ -867,7 +957,7 @@ mod tests {
                 );
                 let got = if dim == 3 {
                     let pos: Vec<DVec3> = p3.iter().map(|q| DVec3::from_array(*q)).collect();
-                    find_pairs::<D3>(&pos, &rad, skin)
+                    find_pairs_in::<D3>(&mut room, &pos, &rad, skin)
                 } else {
                     let pos: Vec<DVec2> = p3.iter().map(|q| DVec2::new(q[0], q[1])).collect();
                     find_pairs::<D2>(&pos, &rad, skin)
@@ -883,10 +973,11 @@ mod tests {
                     // Both candidate tests of the dense table, whichever `find_pairs` took.
                     let cow = || Cow::Borrowed(&p3[..]);
                     for four in [false, four_lanes()] {
+                        let r = &mut room;
                         let got = if dim == 3 {
-                            half_stencil_pairs::<3>(&grid, cow(), &rad, skin, four)
+                            half_stencil_pairs::<3>(r, &grid, cow(), &rad, skin, four)
                         } else {
-                            half_stencil_pairs::<2>(&grid, cow(), &rad, skin, four)
+                            half_stencil_pairs::<2>(r, &grid, cow(), &rad, skin, four)
                         };
                         same_pairs(
                             &got,

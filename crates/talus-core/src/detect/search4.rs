@@ -106,8 +106,9 @@ pub(super) unsafe fn found<const DIM: usize>(
     order: &[u32],
     balls: std::ops::Range<usize>,
     skin: f64,
-) -> Vec<(u32, u32)> {
-    super::chunk_pairs(grid, rows, balls, |s, run, dst| {
+    out: &mut Vec<(u32, u32)>,
+) {
+    super::chunk_pairs(grid, rows, balls, out, |s, run, dst| {
         test_run::<DIM>(order[s], rows[s], rows, order, run, skin, dst)
     })
 }
