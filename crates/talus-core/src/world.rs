@@ -375,7 +375,8 @@ impl<D: Dim> World<D> {
             map[old as usize] = Some(new as u32);
         }
         self.balls.permute(&order);
-        self.contacts.remap(&map, n);
+        // A rebuild follows (`rebuild`).
+        self.contacts.remap_for_rebuild(&map);
         self.wall_contacts.remap(&map, n);
     }
 

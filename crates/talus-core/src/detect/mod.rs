@@ -758,26 +758,42 @@ impl<D: Dim> BallContacts<D> {
     /// Renumber balls after a permutation or deletion: `map[old] = Some(new)`. Pairs that lose
     /// a ball are dropped. The list is re-sorted and the CSR rebuilt.
     pub fn remap(&mut self, map: &[Option<u32>], nballs: usize) {
-        let mut v: Vec<(u32, u32, ContactHistory<D>, ContactExtra<D>)> =
-            Vec::with_capacity(self.i.len());
-        for k in 0..self.i.len() {
-            if let (Some(a), Some(b)) = (map[self.i[k] as usize], map[self.j[k] as usize]) {
-                v.push((a.min(b), a.max(b), self.hist[k], self.extra_at(k)));
-            }
-        }
-        v.sort_unstable_by_key(|x| pair_key(x.0, x.1));
-        self.i = v.iter().map(|x| x.0).collect();
-        self.j = v.iter().map(|x| x.1).collect();
-        self.hist = v.iter().map(|x| x.2).collect();
+        self.renumber(map, false);
+        self.build_csr(nballs);
+    }
+
+    /// [`BallContacts::remap`] for a rebuild that follows at once ([`BallContacts::rebuild`]):
+    /// only the pairs with a history are kept where no pair stores a cold record (the
+    /// rebuild finds the others again, with the default history they hold), and the slot
+    /// index is left to the rebuild. A world renumbering its balls by cell every few
+    /// rebuilds thus sorts a seventh of the list rather than all of it.
+    pub(crate) fn remap_for_rebuild(&mut self, map: &[Option<u32>]) {
+        self.renumber(map, self.extra.is_empty());
+    }
+
+    /// The pairs renumbered by `map` and sorted, those that lose a ball dropped (and, with
+    /// `only_history`, those whose history is the default); the slot index is not built.
+    fn renumber(&mut self, map: &[Option<u32>], only_history: bool) {
+        let keys: Vec<(u64, u32)> = (0..self.i.len())
+            .filter(|&k| !(only_history && self.hist[k].is_untouched()))
+            .filter_map(|k| {
+                let (a, b) = (map[self.i[k] as usize]?, map[self.j[k] as usize]?);
+                Some((pair_key(a.min(b), a.max(b)), k as u32))
+            })
+            .collect();
+        let mut keys = keys;
+        keys.par_sort_unstable();
+        self.i = keys.iter().map(|x| (x.0 >> 32) as u32).collect();
+        self.j = keys.iter().map(|x| x.0 as u32).collect();
+        self.hist = keys.iter().map(|x| self.hist[x.1 as usize]).collect();
         if !self.extra.is_empty() {
-            self.extra = v.iter().map(|x| x.3).collect();
+            self.extra = keys.iter().map(|x| self.extra[x.1 as usize]).collect();
         }
         self.state = self
             .hist
             .iter()
             .map(|h| if h.is_fresh() { 0 } else { STATE_HIST })
             .collect();
-        self.build_csr(nballs);
     }
 
     pub fn len(&self) -> usize {
@@ -1151,6 +1167,68 @@ mod tests {
         v.sort_unstable();
         v.dedup();
         v
+    }
+
+    /// Renumbering for a rebuild (a world sorting its balls by cell) keeps only the pairs with
+    /// a history, and the rebuild after it gives the list, histories, states and slots that
+    /// the full renumbering and the same rebuild give.
+    #[test]
+    fn renumbering_for_a_rebuild_gives_the_full_renumberings_list() {
+        use crate::contact::law::{ACTIVE, BONDED};
+        let n = 20_000u32;
+        let mut s = 43u64;
+        let old = random_pairs(&mut s, n, 60_000);
+        // Renumber by a fixed shuffle (an odd multiplier modulo n is a permutation), ball 7
+        // deleted.
+        let map: Vec<Option<u32>> = (0..n)
+            .map(|b| (b != 7).then_some(((b as u64 * 7919) % n as u64) as u32))
+            .collect();
+        let mut base = BallContacts::<D3>::default();
+        base.rebuild(old.clone(), n as usize);
+        for k in 0..base.len() {
+            if k % 3 == 0 || k % 11 == 0 {
+                base.hist[k] = ContactHistory {
+                    fs: DVec3::new(k as f64, -1.0, 0.5),
+                    flags: ACTIVE | if k % 11 == 0 { BONDED } else { 0 },
+                };
+            }
+        }
+        // The candidates after the renumbering: the old pairs renumbered, less a few.
+        let mut new: Vec<(u32, u32)> = (0..base.len())
+            .filter(|&k| k % 5 != 0)
+            .filter_map(|k| {
+                let (a, b) = (map[base.i[k] as usize]?, map[base.j[k] as usize]?);
+                Some((a.min(b), a.max(b)))
+            })
+            .collect();
+        new.sort_unstable();
+        let (mut full, mut part) = (base.clone(), base);
+        full.remap(&map, n as usize);
+        part.remap_for_rebuild(&map);
+        assert!(
+            part.len() < full.len() / 2,
+            "only the pairs with a history are sorted"
+        );
+        full.rebuild(new.clone(), n as usize);
+        part.rebuild(new, n as usize);
+        let rows = |c: &BallContacts<D3>| -> Vec<_> {
+            (0..c.len())
+                .map(|k| {
+                    let h = c.hist[k];
+                    (
+                        c.i[k],
+                        c.j[k],
+                        h.fs.to_array().map(f64::to_bits),
+                        h.flags,
+                        c.state[k],
+                    )
+                })
+                .collect()
+        };
+        assert_eq!(rows(&part), rows(&full));
+        assert!(part.hist.iter().filter(|h| h.is_bonded()).count() > 500);
+        assert_eq!(part.start, full.start);
+        assert_eq!((&part.xstart, &part.xslot), (&full.xstart, &full.xslot));
     }
 
     /// The usual rebuild, where every old pair with a history is a candidate again or bonded,
