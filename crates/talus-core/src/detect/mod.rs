@@ -143,7 +143,7 @@ pub(crate) struct Room {
     start: Vec<u32>,
     fill: Vec<u32>,
     /// The sorted candidates, lent to the merge and given back after it.
-    pub(crate) pairs: Vec<(u32, u32)>,
+    pairs: Vec<(u32, u32)>,
     /// The cross-block pairs of each chunk of the slot index.
     cross: Vec<Vec<(u32, u32)>>,
 }
@@ -233,9 +233,10 @@ fn four_lanes() -> bool {
 }
 
 /// The pairs that the balls at sorted positions `balls` find with the balls after them in
-/// the half stencil ([`BallGrid::forward_ranges`]), into `out` in the order found: `test(s, run, dst)`
-/// writes ball s's pairs within reach among positions `run` to the front of `dst`, which
-/// has room for the run's candidates and four more, and returns how many.
+/// the half stencil ([`BallGrid::forward_ranges`]), into `out` in the order found:
+/// `test(s, run, dst)` writes ball s's pairs within reach among positions `run` to the
+/// front of `dst`, which has room for the run's candidates and four more, and returns how
+/// many.
 #[inline(always)]
 fn chunk_pairs(
     grid: &BallGrid,
@@ -306,7 +307,6 @@ fn half_stencil_pairs<const DIM: usize>(
     const CHUNK: usize = 1024;
     let mut found = std::mem::take(&mut room.found);
     found.resize_with(n.div_ceil(CHUNK), Vec::new);
-    found.truncate(n.div_ceil(CHUNK));
     found.par_iter_mut().enumerate().for_each(|(c, out)| {
         let balls = c * CHUNK..((c + 1) * CHUNK).min(n);
         #[cfg(target_arch = "x86_64")]
@@ -705,7 +705,6 @@ impl<D: Dim> BallContacts<D> {
         }
         let mut cross = std::mem::take(&mut self.room.cross);
         cross.resize_with(parts.len(), Vec::new);
-        cross.truncate(parts.len());
         parts
             .into_par_iter()
             .zip(cross.par_iter_mut())
@@ -774,14 +773,13 @@ impl<D: Dim> BallContacts<D> {
     /// The pairs renumbered by `map` and sorted, those that lose a ball dropped (and, with
     /// `only_history`, those whose history is the default); the slot index is not built.
     fn renumber(&mut self, map: &[Option<u32>], only_history: bool) {
-        let keys: Vec<(u64, u32)> = (0..self.i.len())
+        let mut keys: Vec<(u64, u32)> = (0..self.i.len())
             .filter(|&k| !(only_history && self.hist[k].is_untouched()))
             .filter_map(|k| {
                 let (a, b) = (map[self.i[k] as usize]?, map[self.j[k] as usize]?);
                 Some((pair_key(a.min(b), a.max(b)), k as u32))
             })
             .collect();
-        let mut keys = keys;
         keys.par_sort_unstable();
         self.i = keys.iter().map(|x| (x.0 >> 32) as u32).collect();
         self.j = keys.iter().map(|x| x.0 as u32).collect();
