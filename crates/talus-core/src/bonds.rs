@@ -49,6 +49,9 @@ pub struct BreakEvent<D: Dim> {
     pub bond: u32,
     pub point: D::Vector,
     pub info: BreakInfo,
+    /// The elastic energy the break released [J] (with energy tracking; else 0): what the
+    /// bond stored the cycle before, less what a contact or joint it hands over to stores.
+    pub energy: f64,
 }
 
 /// Bond counts at one moment.
@@ -605,6 +608,7 @@ pub(crate) fn bonded_pair<D: Dim>(
     events: &mut Vec<BreakEvent<D>>,
 ) -> ContactOutput<D> {
     let kin = BondKinematics::from_velocities(ps.n, ps.gap, ps.vc, ps.dw, ps.spin_n, dt);
+    let stored = if energy { bond.strain_energy() } else { 0.0 };
     let bf = update(bond, &kin);
     let idx = x.bond;
     let r = if bf.replaces_linear {
@@ -632,11 +636,33 @@ pub(crate) fn bonded_pair<D: Dim>(
             h.flags |= ACTIVE;
         }
     }
+    // What the bond stores after the cycle is the contact's too. A parallel or contact bond
+    // that breaks releases, over its last cycle, the mean of what it held before the cycle
+    // and with the cycle's increments (the balls' half-kicks on either side of the break
+    // see the one and not the other), less what a contact bond hands to the linear springs,
+    // which stays stored there with the same stiffnesses. A joint that breaks keeps its
+    // springs: it releases what it held less what it holds.
+    let left = if energy { bond.strain_energy() } else { 0.0 };
+    let mut r = r;
+    r.e_strain += left;
     if let Some(info) = bf.broke {
+        let handed = match bf.handover {
+            // (Only a contact bond hands over, and only to a touching pair.)
+            Some((fnv, fs)) if energy && ps.gap <= 0.0 => {
+                let half = |x2: f64, k: f64| if k > 0.0 { 0.5 * x2 / k } else { 0.0 };
+                half(fnv * fnv, bond.kn) + half(fs.norm2(), bond.ks)
+            }
+            _ => 0.0,
+        };
         events.push(BreakEvent {
             bond: idx,
             point,
             info,
+            energy: match (energy, bond.kind) {
+                (false, _) => 0.0,
+                (true, BondKind::Joint) => stored - left,
+                (true, _) => 0.5 * (stored + bf.stored) - handed,
+            },
         });
         if bond.kind != BondKind::Joint {
             h.flags &= !BONDED_FLAG;
@@ -800,6 +826,84 @@ mod tests {
     fn two_balls_break_in_tension_at_strength_in_the_world_2d_3d() {
         two_ball_tension::<D2>(glam::DVec2::new(0.6, 0.8));
         two_ball_tension::<D3>(glam::DVec3::new(2.0, -1.0, 2.0) / 3.0);
+    }
+
+    /// Two free spheres joined by a parallel bond (strength `ten`), without gravity or
+    /// damping, thrown apart along x at `speed` each, and (by `side`) sideways and spinning,
+    /// so that every part of the bond is loaded: the largest drift of kinetic + strain
+    /// energy + what the ledger books (slip, breakage) over `steps`, relative to the kinetic
+    /// energy at the start, and the final report. Δt is a thousandth of the bond's axial
+    /// period T: the energy so measured then wanders by about (ωΔt)²/4 = 1e-5 of the energy
+    /// in the bond (measured: 1.0e-5 along x alone, 1.4e-5 with `side` 1; 2.5e-4 at T/200,
+    /// so the error is the integrator's, falling as Δt²).
+    fn bonded_pair_energy(
+        ten: f64,
+        speed: f64,
+        steps: u64,
+        side: f64,
+    ) -> (f64, crate::EnergyReport) {
+        use glam::DVec3;
+        let r = 0.01;
+        let mut w = World::<D3>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear_deformability(1e9, 2.0, 0.5),
+        ));
+        // A gap of 50 µm, which the bond spans and the balls never close (their motion
+        // is a few µm), so that the bond alone joins them.
+        w.balls.add(DVec3::ZERO, r, 2000.0, 0);
+        w.balls
+            .add(DVec3::new(2.0 * r + 5e-5, 0.0, 0.0), r, 2000.0, 0);
+        let spec = BondSpec {
+            gap: 1e-4,
+            ..spec(ten, 1e12)
+        };
+        assert_eq!(w.install_bonds(&spec).unwrap(), 1);
+        let bd = w.bonds().bonds[0];
+        let m = w.balls.mass[0];
+        let omega = (bd.kn * bd.geom.area / (0.5 * m)).sqrt();
+        w.timestep = Timestep::Fixed(2.0 * std::f64::consts::PI / omega / 1000.0);
+        w.track_energy = true;
+        w.balls.vel[0] = DVec3::new(-speed, 0.3 * speed * side, 0.0);
+        w.balls.vel[1] = DVec3::new(speed, -0.3 * speed * side, 0.1 * speed * side);
+        w.balls.spin[0] = DVec3::new(2.0 * speed / r, 0.0, 0.5 * speed / r) * side;
+        w.balls.spin[1] = DVec3::new(0.0, -speed / r, 0.0) * side;
+        let total = |w: &World<D3>| w.energy_report().total();
+        w.cycle(1).unwrap();
+        let e0 = total(&w);
+        let k0 = w.energy_report().kinetic_translational;
+        let mut worst: f64 = 0.0;
+        for _ in 0..steps / 10 {
+            w.cycle(10).unwrap();
+            worst = worst.max((total(&w) - e0).abs() / k0);
+        }
+        (worst, w.energy_report())
+    }
+
+    /// A bond that holds: its strain energy closes the balance to 1e-4, seven times the
+    /// integrator's error above (without it, the drift is the whole energy in the bond, up
+    /// to all of the kinetic energy).
+    #[test]
+    fn bond_strain_energy_closes_the_balance() {
+        let (worst, e) = bonded_pair_energy(1e12, 0.05, 20_000, 1.0);
+        assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
+        assert!(e.strain > 0.0 && e.ledger.breakage == 0.0);
+    }
+
+    /// A bond that breaks in tension: the energy it held is booked as released by the break,
+    /// and the balance closes across the break. The bond breaks within its first 30 cycles,
+    /// loaded by some 7 % of its energy per cycle; booking the mean of what it held before
+    /// and with its last cycle's increments closes the balance to second order (measured:
+    /// 2.8e-5 of the kinetic energy, against 1.4e-3 when booking what it held before).
+    #[test]
+    fn a_breaking_bond_books_the_energy_it_released() {
+        let (worst, e) = bonded_pair_energy(2e5, 0.5, 20_000, 1.0);
+        assert_eq!(e.strain, 0.0, "the bond broke and the balls flew apart");
+        assert!(
+            e.ledger.breakage > 1e-2 * e.kinetic_translational,
+            "released {:.3e} J",
+            e.ledger.breakage
+        );
+        assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
     }
 
     #[test]

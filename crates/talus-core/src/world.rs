@@ -72,6 +72,9 @@ pub struct EnergyLedger {
     pub local_damping: f64,
     /// Work done on the balls by moving walls.
     pub boundary: f64,
+    /// Elastic energy released by bonds that broke.
+    #[serde(default)]
+    pub breakage: f64,
 }
 
 /// Energy of the current state [J].
@@ -81,7 +84,7 @@ pub struct EnergyReport {
     pub kinetic_rotational: f64,
     /// Gravitational potential −Σ m g·x (zero at the origin).
     pub gravitational: f64,
-    /// Elastic energy stored in contacts.
+    /// Elastic energy stored in contacts and bonds.
     pub strain: f64,
     pub ledger: EnergyLedger,
 }
@@ -97,6 +100,7 @@ impl EnergyReport {
             + self.ledger.slip
             + self.ledger.dashpot
             + self.ledger.local_damping
+            + self.ledger.breakage
             - self.ledger.boundary
     }
 }
@@ -464,6 +468,10 @@ impl<D: Dim> World<D> {
         );
         if !pass.breaks.is_empty() {
             self.bonds.record(&pass.breaks, self.time);
+            if self.track_energy {
+                // In the breaks' order, which is the pairs' (whatever the thread count).
+                self.energy.breakage += pass.breaks.iter().map(|e| e.energy).sum::<f64>();
+            }
         }
         let t1 = Instant::now();
         let limit = self.max_overlap_ratio;

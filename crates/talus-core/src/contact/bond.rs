@@ -335,6 +335,19 @@ impl<D: Dim> Bond<D> {
         }
     }
 
+    /// Elastic energy stored in the bond [J]: ½F̄_n²/K̄_n + ½|F̄_s|²/K̄_s + ½M̄_t²/(k̄_sJ̄) +
+    /// ½|M̄_b|²/(k̄_nĪ) with the stiffnesses of [`Bond::stiffness`], each term where its
+    /// stiffness is not zero (PFC's bond strain energy). Zero once a parallel or contact bond
+    /// has broken.
+    pub fn strain_energy(&self) -> f64 {
+        let (kn, ks, kt, kb) = self.stiffness();
+        let half = |x2: f64, k: f64| if k > 0.0 { 0.5 * x2 / k } else { 0.0 };
+        half(self.fn_ * self.fn_, kn)
+            + half(self.fs.norm2(), ks)
+            + half(self.mt * self.mt, kt)
+            + half(self.mb.norm2(), kb)
+    }
+
     /// Peripheral stresses (σ̄, τ̄) of a parallel bond [Pa], tension positive (§4.4).
     pub fn peripheral_stresses(&self) -> (f64, f64) {
         let g = &self.geom;
@@ -431,6 +444,9 @@ pub struct BondForce<D: Dim> {
     /// with (PFC leaves the forces unaltered).
     pub handover: Option<(f64, D::Vector)>,
     pub broke: Option<BreakInfo>,
+    /// On a parallel or contact bond's breaking cycle: the elastic energy it held with this
+    /// cycle's increments, before it let go [J] (for the energy ledger).
+    pub stored: f64,
 }
 
 impl<D: Dim> BondForce<D> {
@@ -440,6 +456,7 @@ impl<D: Dim> BondForce<D> {
         replaces_linear: false,
         handover: None,
         broke: None,
+        stored: 0.0,
     };
 }
 
@@ -490,9 +507,11 @@ pub fn parallel_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondFo
         None
     };
     if let Some(info) = broke {
+        let stored = b.strain_energy();
         b.clear(info.mode);
         return BondForce {
             broke: Some(info),
+            stored,
             ..BondForce::NONE
         };
     }
@@ -525,10 +544,12 @@ pub fn contact_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondFor
             tau: b.fs.norm() / area,
             strength: b.ten,
         };
+        let stored = b.strain_energy();
         b.clear(BreakMode::Tension);
         return BondForce {
             replaces_linear: true,
             broke: Some(info),
+            stored,
             ..BondForce::NONE
         };
     }
@@ -545,12 +566,14 @@ pub fn contact_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondFor
         let fnv = b.fn_.max(0.0);
         let lim = b.mu * fnv;
         let fs = if fsm > lim { b.fs * (lim / fsm) } else { b.fs };
+        let stored = b.strain_energy();
         b.clear(BreakMode::Shear);
         return BondForce {
             f: n * fnv + fs,
             replaces_linear: true,
             handover: Some((fnv, fs)),
             broke: Some(info),
+            stored,
             ..BondForce::NONE
         };
     }

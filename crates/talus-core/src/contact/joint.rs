@@ -181,6 +181,7 @@ pub fn joint_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce
             replaces_linear: true,
             handover: None,
             broke: None,
+            stored: 0.0,
         }
     };
     if b.state != BONDED && b.large_strain && k.gap > 0.0 {
@@ -222,6 +223,7 @@ pub fn joint_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce
                 replaces_linear: true,
                 handover: None,
                 broke: None,
+                stored: 0.0,
             };
         }
     }
@@ -252,6 +254,7 @@ pub fn joint_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce
         replaces_linear: true,
         handover: None,
         broke,
+        stored: 0.0,
     }
 }
 
