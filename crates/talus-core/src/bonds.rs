@@ -49,8 +49,8 @@ pub struct BreakEvent<D: Dim> {
     pub bond: u32,
     pub point: D::Vector,
     pub info: BreakInfo,
-    /// The elastic energy the break released [J] (with energy tracking; else 0): what the
-    /// bond stored the cycle before, less what a contact or joint it hands over to stores.
+    /// The elastic energy the break released [J] (with energy tracking; else 0; see
+    /// `bonded_pair`).
     pub energy: f64,
 }
 
@@ -829,19 +829,14 @@ mod tests {
     }
 
     /// Two free spheres joined by a parallel bond (strength `ten`), without gravity or
-    /// damping, thrown apart along x at `speed` each, and (by `side`) sideways and spinning,
-    /// so that every part of the bond is loaded: the largest drift of kinetic + strain
-    /// energy + what the ledger books (slip, breakage) over `steps`, relative to the kinetic
-    /// energy at the start, and the final report. Δt is a thousandth of the bond's axial
-    /// period T: the energy so measured then wanders by about (ωΔt)²/4 = 1e-5 of the energy
-    /// in the bond (measured: 1.0e-5 along x alone, 1.4e-5 with `side` 1; 2.5e-4 at T/200,
-    /// so the error is the integrator's, falling as Δt²).
-    fn bonded_pair_energy(
-        ten: f64,
-        speed: f64,
-        steps: u64,
-        side: f64,
-    ) -> (f64, crate::EnergyReport) {
+    /// damping, thrown apart along x at `speed` each, sideways and spinning, so that every
+    /// part of the bond is loaded: the largest drift of kinetic + strain energy + what the
+    /// ledger books (slip, breakage) over `steps`, relative to the kinetic energy at the
+    /// start, and the final report. Δt is a thousandth of the bond's axial period T: the
+    /// energy so measured then wanders by about (ωΔt)²/4 = 1e-5 of the energy in the bond
+    /// (measured: 1.4e-5; 1.0e-5 thrown along x alone; 2.5e-4 at T/200, so the error is the
+    /// integrator's, falling as Δt²).
+    fn bonded_pair_energy(ten: f64, speed: f64, steps: u64) -> (f64, crate::EnergyReport) {
         use glam::DVec3;
         let r = 0.01;
         let mut w = World::<D3>::new(ContactTable::uniform(
@@ -863,10 +858,10 @@ mod tests {
         let omega = (bd.kn * bd.geom.area / (0.5 * m)).sqrt();
         w.timestep = Timestep::Fixed(2.0 * std::f64::consts::PI / omega / 1000.0);
         w.track_energy = true;
-        w.balls.vel[0] = DVec3::new(-speed, 0.3 * speed * side, 0.0);
-        w.balls.vel[1] = DVec3::new(speed, -0.3 * speed * side, 0.1 * speed * side);
-        w.balls.spin[0] = DVec3::new(2.0 * speed / r, 0.0, 0.5 * speed / r) * side;
-        w.balls.spin[1] = DVec3::new(0.0, -speed / r, 0.0) * side;
+        w.balls.vel[0] = DVec3::new(-speed, 0.3 * speed, 0.0);
+        w.balls.vel[1] = DVec3::new(speed, -0.3 * speed, 0.1 * speed);
+        w.balls.spin[0] = DVec3::new(2.0 * speed / r, 0.0, 0.5 * speed / r);
+        w.balls.spin[1] = DVec3::new(0.0, -speed / r, 0.0);
         let total = |w: &World<D3>| w.energy_report().total();
         w.cycle(1).unwrap();
         let e0 = total(&w);
@@ -884,7 +879,7 @@ mod tests {
     /// to all of the kinetic energy).
     #[test]
     fn bond_strain_energy_closes_the_balance() {
-        let (worst, e) = bonded_pair_energy(1e12, 0.05, 20_000, 1.0);
+        let (worst, e) = bonded_pair_energy(1e12, 0.05, 20_000);
         assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
         assert!(e.strain > 0.0 && e.ledger.breakage == 0.0);
     }
@@ -896,7 +891,7 @@ mod tests {
     /// 2.8e-5 of the kinetic energy, against 1.4e-3 when booking what it held before).
     #[test]
     fn a_breaking_bond_books_the_energy_it_released() {
-        let (worst, e) = bonded_pair_energy(2e5, 0.5, 20_000, 1.0);
+        let (worst, e) = bonded_pair_energy(2e5, 0.5, 20_000);
         assert_eq!(e.strain, 0.0, "the bond broke and the balls flew apart");
         assert!(
             e.ledger.breakage > 1e-2 * e.kinetic_translational,
