@@ -6,7 +6,7 @@
 //! (for output); the contact drops the index when a parallel or contact bond breaks, so the
 //! pair then behaves as a plain linear contact and may leave the neighbour list.
 
-use crate::contact::bond::{update, BondKinematics};
+use crate::contact::bond::{spring_energy, update, BondKinematics};
 use crate::contact::bond::{
     Bond, BondKind, BreakInfo, BreakMode, ContactBondParams, ParallelBondParams, BONDED,
 };
@@ -649,8 +649,7 @@ pub(crate) fn bonded_pair<D: Dim>(
         let handed = match bf.handover {
             // (Only a contact bond hands over, and only to a touching pair.)
             Some((fnv, fs)) if energy && ps.gap <= 0.0 => {
-                let half = |x2: f64, k: f64| if k > 0.0 { 0.5 * x2 / k } else { 0.0 };
-                half(fnv * fnv, bond.kn) + half(fs.norm2(), bond.ks)
+                spring_energy(fnv * fnv, bond.kn) + spring_energy(fs.norm2(), bond.ks)
             }
             _ => 0.0,
         };

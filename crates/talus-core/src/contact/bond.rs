@@ -207,6 +207,16 @@ impl BondGeometry {
     }
 }
 
+/// The energy ½F²/k of a linear spring carrying a force (or moment) of square `f2` with
+/// stiffness k [J]; zero where the spring has no stiffness.
+pub(crate) fn spring_energy(f2: f64, k: f64) -> f64 {
+    if k > 0.0 {
+        0.5 * f2 / k
+    } else {
+        0.0
+    }
+}
+
 /// One bond (parallel, contact or smooth joint) between two balls: its parameters and its
 /// state. Strengths are per bond, so that they can be drawn from a distribution.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -341,11 +351,10 @@ impl<D: Dim> Bond<D> {
     /// has broken.
     pub fn strain_energy(&self) -> f64 {
         let (kn, ks, kt, kb) = self.stiffness();
-        let half = |x2: f64, k: f64| if k > 0.0 { 0.5 * x2 / k } else { 0.0 };
-        half(self.fn_ * self.fn_, kn)
-            + half(self.fs.norm2(), ks)
-            + half(self.mt * self.mt, kt)
-            + half(self.mb.norm2(), kb)
+        spring_energy(self.fn_ * self.fn_, kn)
+            + spring_energy(self.fs.norm2(), ks)
+            + spring_energy(self.mt * self.mt, kt)
+            + spring_energy(self.mb.norm2(), kb)
     }
 
     /// Peripheral stresses (σ̄, τ̄) of a parallel bond [Pa], tension positive (§4.4).
