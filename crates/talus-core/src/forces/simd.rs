@@ -376,6 +376,9 @@ unsafe fn stage_pairs(s: &mut Stage, v: &Views<D3>, k0: usize, k1: usize) -> usi
         let hist = v.hist.as_mut_ptr();
         _mm_prefetch::<_MM_HINT_T0>(hist.add(k) as *const i8);
         _mm_prefetch::<_MM_HINT_T0>(hist.add(k + 2) as *const i8);
+        // And their slot numbers, which phase 3 reads for the pairs reaching into a later
+        // block (a miss there stalled phase 3's slot write).
+        _mm_prefetch::<_MM_HINT_T0>(v.xslot.as_ptr().add(k) as *const i8);
         for l in 0..4 {
             _mm_prefetch::<_MM_HINT_T0>(
                 v.kin.as_ptr().add(*cj.get_unchecked(k + l) as usize) as *const i8
