@@ -6,7 +6,7 @@
 //! (for output); the contact drops the index when a parallel or contact bond breaks, so the
 //! pair then behaves as a plain linear contact and may leave the neighbour list.
 
-use crate::contact::bond::{spring_energy, update, BondKinematics};
+use crate::contact::bond::{update, BondKinematics};
 use crate::contact::bond::{
     Bond, BondKind, BreakInfo, BreakMode, ContactBondParams, ParallelBondParams, BONDED,
 };
@@ -609,6 +609,7 @@ pub(crate) fn bonded_pair<D: Dim>(
 ) -> ContactOutput<D> {
     let kin = BondKinematics::from_velocities(ps.n, ps.gap, ps.vc, ps.dw, ps.spin_n, dt);
     let stored = if energy { bond.strain_energy() } else { 0.0 };
+    let before = (bond.fn_, bond.fs);
     let bf = update(bond, &kin);
     let idx = x.bond;
     let r = if bf.replaces_linear {
@@ -639,17 +640,24 @@ pub(crate) fn bonded_pair<D: Dim>(
     // What the bond stores after the cycle is the contact's too. A parallel or contact bond
     // that breaks releases, over its last cycle, the mean of what it held before the cycle
     // and with the cycle's increments (the balls' half-kicks on either side of the break
-    // see the one and not the other), less what a contact bond hands to the linear springs,
-    // which stays stored there with the same stiffnesses. A joint that breaks keeps its
-    // springs: it releases what it held less what it holds.
+    // see the one and not the other). A contact bond that hands its forces to the linear
+    // springs (same stiffnesses) releases less: per spring of stiffness k that held f0
+    // before the cycle and f1 with its increments, and hands over h, the half-kicks do the
+    // work ½(f0 + h)(f1 − f0)/k and the springs keep h²/2k, so the break releases
+    // ½(f0 + h)(f1 − f0)/k + (f0² − h²)/2k, which is the mean above plus h(f1 − f0 − h)/2k
+    // to second order in the cycle's increment (and nothing when h = f1, unaltered forces).
+    // A joint that breaks keeps its springs: it releases what it held less what it holds.
     let left = if energy { bond.strain_energy() } else { 0.0 };
     let mut r = r;
     r.e_strain += left;
     if let Some(info) = bf.broke {
-        let handed = match bf.handover {
+        let kept = match bf.handover {
             // (Only a contact bond hands over, and only to a touching pair.)
             Some((fnv, fs)) if energy && ps.gap <= 0.0 => {
-                spring_energy(fnv * fnv, bond.kn) + spring_energy(fs.norm2(), bond.ks)
+                let (f0, f1) = (before, bf.held);
+                // (A spring without stiffness holds nothing to hand over.)
+                let per = |hf: f64, k: f64| if k > 0.0 { hf / (2.0 * k) } else { 0.0 };
+                per(fnv * (f1.0 - f0.0 - fnv), bond.kn) + per(fs.dot(f1.1 - f0.1 - fs), bond.ks)
             }
             _ => 0.0,
         };
@@ -660,7 +668,7 @@ pub(crate) fn bonded_pair<D: Dim>(
             energy: match (energy, bond.kind) {
                 (false, _) => 0.0,
                 (true, BondKind::Joint) => stored - left,
-                (true, _) => 0.5 * (stored + bf.stored) - handed,
+                (true, _) => 0.5 * (stored + bf.stored) + kept,
             },
         });
         if bond.kind != BondKind::Joint {
@@ -896,6 +904,113 @@ mod tests {
             e.ledger.breakage > 1e-2 * e.kinetic_translational,
             "released {:.3e} J",
             e.ledger.breakage
+        );
+        assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
+    }
+
+    /// Two free spheres joined at their contact by a contact bond (the linear contact's
+    /// stiffnesses, incremental normal force, friction `mu`, S_F = 4 N), without gravity or
+    /// damping, thrown together, sideways and spinning, for 20 000 cycles of a thousandth of
+    /// the contact's normal period (as [`bonded_pair_energy`]). The bond breaks in shear
+    /// while compressed and hands its forces to the linear springs; then the contact slides
+    /// and the balls bounce apart. Returns the largest drift of the balance (kinetic, strain,
+    /// slip, breakage) relative to the kinetic energy at the start, the final report, the
+    /// strain energy just after the break, the crack and the bond's shear stiffness.
+    fn contact_bond_handover(mu: f64) -> (f64, crate::EnergyReport, f64, Crack, f64) {
+        use crate::contact::bond::ContactBondParams;
+        use crate::contact::model::LinMode;
+        use glam::DVec3;
+        let r = 0.01;
+        let model = ContactModel {
+            lin_mode: LinMode::Incremental,
+            ..ContactModel::linear_deformability(1e9, 2.0, mu)
+        };
+        let mut w = World::<D3>::new(ContactTable::uniform(1, model));
+        w.balls.add(DVec3::ZERO, r, 2000.0, 0);
+        w.balls.add(DVec3::new(2.0 * r, 0.0, 0.0), r, 2000.0, 0);
+        let spec = BondSpec {
+            rules: vec![BondRule {
+                materials: None,
+                groups: None,
+                model: BondModel::Contact(ContactBondParams {
+                    tensile_force: 1e6,
+                    shear_force: 4.0,
+                }),
+                scatter: StrengthScatter::default(),
+            }],
+            gap: 1e-6,
+            seed: 3,
+        };
+        assert_eq!(w.install_bonds(&spec).unwrap(), 1);
+        let bd = w.bonds().bonds[0];
+        let m = w.balls.mass[0];
+        let omega = (bd.kn / (0.5 * m)).sqrt();
+        w.timestep = Timestep::Fixed(2.0 * std::f64::consts::PI / omega / 1000.0);
+        w.track_energy = true;
+        let speed = 0.05;
+        w.balls.vel[0] = DVec3::new(speed, 0.5 * speed, -0.3 * speed);
+        w.balls.vel[1] = DVec3::new(-speed, -0.5 * speed, 0.2 * speed);
+        w.balls.spin[0] = DVec3::new(0.3 * speed / r, 0.0, 0.2 * speed / r);
+        w.balls.spin[1] = DVec3::new(0.0, -0.2 * speed / r, 0.0);
+        let total = |w: &World<D3>| w.energy_report().total();
+        w.cycle(1).unwrap();
+        let (e0, k0) = (total(&w), w.energy_report().kinetic_translational);
+        let mut worst: f64 = 0.0;
+        let mut strain_after_break = 0.0;
+        for _ in 0..2000 {
+            w.cycle(10).unwrap();
+            worst = worst.max((total(&w) - e0).abs() / k0);
+            if !w.bonds().cracks.is_empty() && strain_after_break == 0.0 {
+                strain_after_break = w.energy_report().strain;
+            }
+        }
+        let crack = *w.bonds().cracks.first().expect("the bond broke");
+        assert_eq!(crack.mode, BreakMode::Shear);
+        let sigma = crack.info.sigma;
+        assert!(sigma < 0.0, "compressed at the break (σ {sigma})");
+        let e = w.energy_report();
+        assert!(e.ledger.slip > 0.0, "the contact slid after the break");
+        assert_eq!(e.strain, 0.0, "the balls bounced apart");
+        (worst, e, strain_after_break, crack, bd.ks)
+    }
+
+    /// Within the Coulomb limit (μ = 0.5: |F_s| = 4 N against μF_n ≈ 7 N) the forces are
+    /// handed over unaltered: the springs hold them on, and the break releases only a
+    /// second-order remainder of its last increment. The balance closes to 1e-4, five times
+    /// the measured 2.1e-5. (Booking the mean of what the bond held, less what the springs
+    /// took, left 2.5e-3: the handed energy was counted twice.)
+    #[test]
+    fn a_contact_bond_breaking_in_shear_hands_its_forces_over() {
+        let (worst, e, strain_after, _, _) = contact_bond_handover(0.5);
+        assert!(strain_after > 0.0, "nothing handed over");
+        let released = e.ledger.breakage;
+        assert!(
+            released.abs() < 1e-3 * strain_after,
+            "released {released:.3e} J of {strain_after:.3e} J handed over"
+        );
+        assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
+    }
+
+    /// Past the Coulomb limit (μ = 0.2: μF_n ≈ 2.7 N) the shear force is cut to the limit as
+    /// it is handed over, so the break releases the cut's energy, (|F_s|² − (μF_n)²)/2k_s
+    /// from the forces at the break, to 1 % (the remainder is second order in the last
+    /// increment, 1e-3 of it above), and the balance closes to the same 1e-4 (measured
+    /// 2.1e-5).
+    #[test]
+    fn a_contact_bond_past_the_coulomb_limit_releases_the_cut() {
+        let (worst, e, _, crack, ks) = contact_bond_handover(0.2);
+        let area = crack.radius * crack.radius * std::f64::consts::PI;
+        let (fs, fnv) = (crack.info.tau * area, -crack.info.sigma * area);
+        let lim = 0.2 * fnv;
+        assert!(
+            fs > 1.2 * lim,
+            "the cut matters: |F_s| {fs} N, μF_n {lim} N"
+        );
+        let cut = (fs * fs - lim * lim) / (2.0 * ks);
+        let released = e.ledger.breakage;
+        assert!(
+            (released - cut).abs() < 1e-2 * cut,
+            "released {released:.4e} J, the cut {cut:.4e} J"
         );
         assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
     }

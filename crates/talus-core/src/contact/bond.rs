@@ -452,6 +452,9 @@ pub struct BondForce<D: Dim> {
     /// Contact bond broken in shear: the normal and shear force the linear contact carries on
     /// with (PFC leaves the forces unaltered).
     pub handover: Option<(f64, D::Vector)>,
+    /// On a contact bond's breaking cycle: its normal and shear force with this cycle's
+    /// increments, before it let go (for the energy ledger).
+    pub held: (f64, D::Vector),
     pub broke: Option<BreakInfo>,
     /// On a parallel or contact bond's breaking cycle: the elastic energy it held with this
     /// cycle's increments, before it let go [J] (for the energy ledger).
@@ -464,6 +467,7 @@ impl<D: Dim> BondForce<D> {
         m: <D::Ang as Vector>::ZERO,
         replaces_linear: false,
         handover: None,
+        held: (0.0, <D::Vector as Vector>::ZERO),
         broke: None,
         stored: 0.0,
     };
@@ -554,10 +558,12 @@ pub fn contact_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondFor
             strength: b.ten,
         };
         let stored = b.strain_energy();
+        let held = (b.fn_, b.fs);
         b.clear(BreakMode::Tension);
         return BondForce {
             replaces_linear: true,
             broke: Some(info),
+            held,
             stored,
             ..BondForce::NONE
         };
@@ -576,11 +582,13 @@ pub fn contact_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondFor
         let lim = b.mu * fnv;
         let fs = if fsm > lim { b.fs * (lim / fsm) } else { b.fs };
         let stored = b.strain_energy();
+        let held = (b.fn_, b.fs);
         b.clear(BreakMode::Shear);
         return BondForce {
             f: n * fnv + fs,
             replaces_linear: true,
             handover: Some((fnv, fs)),
+            held,
             broke: Some(info),
             stored,
             ..BondForce::NONE

@@ -180,6 +180,7 @@ pub fn joint_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce
             m: D::Ang::ZERO,
             replaces_linear: true,
             handover: None,
+            held: (0.0, D::Vector::ZERO),
             broke: None,
             stored: 0.0,
         }
@@ -222,6 +223,7 @@ pub fn joint_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce
                 m: D::Ang::ZERO,
                 replaces_linear: true,
                 handover: None,
+                held: (0.0, D::Vector::ZERO),
                 broke: None,
                 stored: 0.0,
             };
@@ -253,6 +255,7 @@ pub fn joint_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce
         m: D::Ang::ZERO,
         replaces_linear: true,
         handover: None,
+        held: (0.0, D::Vector::ZERO),
         broke,
         stored: 0.0,
     }
