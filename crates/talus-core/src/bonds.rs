@@ -428,11 +428,9 @@ impl<D: Dim> World<D> {
         materials: Option<(u16, u16)>,
     ) -> Result<usize, String> {
         p.validate()?;
-        self.bonds.joint_rules.push(JointRule {
-            set: *set,
-            params: *p,
-            materials,
-        });
+        // (The set is registered after its pairs get their joints: registered first, the
+        // priming rebuild of an unprimed world gave them the unbonded large-strain joints of
+        // later contacts, and these parameters went unused.)
         self.ensure_pairs_within(gap)?;
         let b = &self.balls;
         let mut added = 0;
@@ -474,6 +472,11 @@ impl<D: Dim> World<D> {
             self.bonds.bonds.push(bond);
             added += 1;
         }
+        self.bonds.joint_rules.push(JointRule {
+            set: *set,
+            params: *p,
+            materials,
+        });
         // The bond stiffness enters the critical timestep: recompute it before the next cycle.
         self.invalidate();
         Ok(added)
@@ -646,10 +649,22 @@ pub(crate) fn bonded_pair<D: Dim>(
     // work ½(f0 + h)(f1 − f0)/k and the springs keep h²/2k, so the break releases
     // ½(f0 + h)(f1 − f0)/k + (f0² − h²)/2k, which is the mean above plus h(f1 − f0 − h)/2k
     // to second order in the cycle's increment (and nothing when h = f1, unaltered forces).
-    // A joint that breaks keeps its springs: it releases what it held less what it holds.
+    // A smooth joint's springs dissipate where it slides (and dilation feeds its normal
+    // spring): over the cycle, the work its force does on the balls, by the trapezoid of
+    // its force before and after as the linear law's slip, less the change of what it
+    // stores; booked as slip, or as the break's release on its breaking cycle.
     let left = if energy { bond.strain_energy() } else { 0.0 };
+    let joint_loss = if energy && bond.kind == BondKind::Joint {
+        let f_before = bond.jn * before.0 + before.1;
+        -0.5 * (f_before + bf.f).dot(kin.dd) - (left - stored)
+    } else {
+        0.0
+    };
     let mut r = r;
     r.e_strain += left;
+    if bf.broke.is_none() {
+        r.e_slip += joint_loss;
+    }
     if let Some(info) = bf.broke {
         let kept = match bf.handover {
             // (Only a contact bond hands over, and only to a touching pair.)
@@ -667,7 +682,7 @@ pub(crate) fn bonded_pair<D: Dim>(
             info,
             energy: match (energy, bond.kind) {
                 (false, _) => 0.0,
-                (true, BondKind::Joint) => stored - left,
+                (true, BondKind::Joint) => joint_loss,
                 (true, _) => 0.5 * (stored + bf.stored) + kept,
             },
         });
@@ -1013,6 +1028,73 @@ mod tests {
             "released {released:.4e} J, the cut {cut:.4e} J"
         );
         assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
+    }
+
+    /// Two free spheres across an unbonded smooth joint whose plane is normal to their line
+    /// of centres (k_nĀ as the contacts above, k_s = k_n/2, μ = 0.3, dilation `psi`), without
+    /// gravity or damping, thrown together and sideways, so that the joint slides while it
+    /// is compressed; Δt a thousandth of the joint's normal period. Returns the largest drift
+    /// of the balance relative to the kinetic energy at the start, and the final report.
+    fn sliding_joint_energy(psi: f64) -> (f64, crate::EnergyReport) {
+        use glam::DVec3;
+        let r = 0.01;
+        let mut w = World::<D3>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear_deformability(1e9, 2.0, 0.5),
+        ));
+        w.balls.add(DVec3::ZERO, r, 2000.0, 0);
+        w.balls.add(DVec3::new(2.0 * r, 0.0, 0.0), r, 2000.0, 0);
+        let p = SmoothJointParams {
+            kn: 5e10,
+            ks: 2.5e10,
+            friction: 0.3,
+            dilation: psi,
+            bonded: false,
+            ten: 0.0,
+            coh: 0.0,
+            fa: 0.0,
+            rmul: 1.0,
+            large_strain: false,
+        };
+        let set = JointSet::plane(90.0, 90.0, DVec3::new(r, 0.0, 0.0));
+        assert_eq!(w.install_joints(&set, &p, 1e-6, None).unwrap(), 1);
+        let bd = w.bonds().bonds[0];
+        let (kn, _, _, _) = bd.stiffness();
+        let omega = (kn / (0.5 * w.balls.mass[0])).sqrt();
+        w.timestep = Timestep::Fixed(2.0 * std::f64::consts::PI / omega / 1000.0);
+        w.track_energy = true;
+        let speed = 0.05;
+        w.balls.vel[0] = DVec3::new(speed, 0.6 * speed, -0.2 * speed);
+        w.balls.vel[1] = DVec3::new(-speed, -0.6 * speed, 0.3 * speed);
+        w.balls.spin[1] = DVec3::new(0.0, 0.0, 0.5 * speed / r);
+        let total = |w: &World<D3>| w.energy_report().total();
+        w.cycle(1).unwrap();
+        let (e0, k0) = (total(&w), w.energy_report().kinetic_translational);
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            w.cycle(10).unwrap();
+            worst = worst.max((total(&w) - e0).abs() / k0);
+        }
+        (worst, w.energy_report())
+    }
+
+    /// A smooth joint that slides books its slip: the balance closes to 1e-4 of the kinetic
+    /// energy (measured 8.9e-6, the integrator's error, as for the bonds above), without and
+    /// with dilation (measured 9.2e-6; its normal force, fed by the sliding, the balls'
+    /// rebound takes back, so the net slip is smaller). Without the booking, the slip (6.5 %
+    /// of the final kinetic energy here) went missing from the balance.
+    #[test]
+    fn a_sliding_smooth_joint_books_its_slip() {
+        let (worst, e) = sliding_joint_energy(0.0);
+        let k = e.kinetic_translational + e.kinetic_rotational;
+        assert!(e.ledger.slip > 0.02 * k, "slip {:.3e} J", e.ledger.slip);
+        assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
+        let (worst_d, e_d) = sliding_joint_energy(10.0);
+        assert!(e_d.ledger.slip > 0.0 && e_d.ledger.slip < e.ledger.slip);
+        assert!(
+            worst_d < 1e-4,
+            "dilating: drift {worst_d:.2e} of the kinetic energy"
+        );
     }
 
     #[test]
