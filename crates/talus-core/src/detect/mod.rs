@@ -53,6 +53,12 @@ pub struct BallContacts<D: Dim> {
     /// The rebuilds' working memory (see [`Room`]).
     #[serde(skip)]
     room: Room,
+    /// The old pairs with a history, copied aside by a merge ([`BallContacts::rebuild`]),
+    /// their memory kept as the room's.
+    #[serde(skip)]
+    carried_keys: Vec<u64>,
+    #[serde(skip)]
+    carried_hist: Vec<ContactHistory<D>>,
 }
 
 /// One ball–facet contact candidate.
@@ -99,6 +105,42 @@ pub const STATE_HIST: u8 = 2;
 #[inline]
 fn pair_key(i: u32, j: u32) -> u64 {
     ((i as u64) << 32) | j as u64
+}
+
+/// [`BallContacts::merge_walk`] over old pairs given by their keys and whether each is
+/// bonded.
+#[inline]
+fn merge_walk_by(
+    pairs: &[(u32, u32)],
+    old: std::ops::Range<usize>,
+    key_of: impl Fn(usize) -> u64,
+    bonded: impl Fn(usize) -> bool,
+    mut emit: impl FnMut(u32, u32, Option<usize>),
+) {
+    let split = |k: u64| ((k >> 32) as u32, k as u32);
+    let mut o = old.start;
+    for &(i, j) in pairs {
+        let key = pair_key(i, j);
+        while o < old.end && key_of(o) < key {
+            if bonded(o) {
+                let (a, b) = split(key_of(o));
+                emit(a, b, Some(o));
+            }
+            o += 1;
+        }
+        if o < old.end && key_of(o) == key {
+            emit(i, j, Some(o));
+            o += 1;
+        } else {
+            emit(i, j, None);
+        }
+    }
+    for o in o..old.end {
+        if bonded(o) {
+            let (a, b) = split(key_of(o));
+            emit(a, b, Some(o));
+        }
+    }
 }
 
 /// The largest derived array of the pair list that a rebuild keeps for the next (see
@@ -429,10 +471,10 @@ impl<D: Dim> BallContacts<D> {
         let compact = self.keep_only_history();
         // Both lists are sorted by (i, j). A first walk over each range of first balls counts
         // its new pairs and the old ones that carry over. Where every old pair carries over,
-        // the new list is merged into the old lists' memory (`merge_in_place`). Otherwise the
+        // the new list is merged into the old lists' memory (`merge_carried`). Otherwise the
         // ranges merge in parallel, each into its own part of new lists, in range order (the
         // serial merge's result), cut by the counts so that the new lists are held once.
-        const RANGE: usize = 4096;
+        const RANGE: usize = 1024;
         let nr = nballs.div_ceil(RANGE).max(1);
         let cuts: Vec<(usize, usize)> = (0..=nr)
             .map(|r| {
@@ -468,7 +510,7 @@ impl<D: Dim> BallContacts<D> {
         if compact && carried.iter().sum::<usize>() == self.i.len() {
             // Every old pair carries into the new list (the usual case: the old list holds
             // only touching and bonded pairs, and a touching pair is a candidate).
-            self.merge_in_place(&pairs, total);
+            self.merge_carried(&lens, range);
             self.give_back(pairs);
             self.build_csr(nballs);
             return;
@@ -556,7 +598,7 @@ impl<D: Dim> BallContacts<D> {
     /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
     /// sliding or bonded ones), when no pair stores a cold record: the merge gives every
     /// other new pair the default anyway. Order is kept, and so is the lists' memory, which
-    /// [`BallContacts::merge_in_place`] writes the new list into. Returns whether it shrank.
+    /// [`BallContacts::merge_carried`] writes the new list into. Returns whether it shrank.
     fn keep_only_history(&mut self) -> bool {
         if !self.extra.is_empty() {
             return false;
@@ -576,56 +618,82 @@ impl<D: Dim> BallContacts<D> {
         true
     }
 
-    /// The merge of [`BallContacts::merge_walk`] written into the old lists' own memory,
-    /// from the back, where every old pair carries into the new list (`total` pairs). The
-    /// old pairs still to be read then lie before the slot being written (as many new pairs
-    /// are still to come as old ones, or more), so none is overwritten before it is read.
-    /// This holds a rebuild's lists once instead of twice, and writes pages that are
-    /// already the process's rather than fresh ones (each costs a page fault).
-    fn merge_in_place(&mut self, pairs: &[(u32, u32)], total: usize) {
-        let mut o = self.i.len();
-        assert!(total >= o);
-        self.i.resize(total, 0);
-        self.j.resize(total, 0);
-        self.hist.resize(total, ContactHistory::default());
-        let mut state = reused(&mut self.state, total, 0);
-        let (ci, cj, ch) = (&mut self.i[..], &mut self.j[..], &mut self.hist[..]);
-        let mut w = total;
-        let mut put = |w: usize,
-                       ci: &mut [u32],
-                       cj: &mut [u32],
-                       ch: &mut [ContactHistory<D>],
-                       p: (u32, u32),
-                       h: ContactHistory<D>| {
-            (ci[w], cj[w], ch[w]) = (p.0, p.1, h);
-            state[w] = if h.is_fresh() { 0 } else { STATE_HIST };
-        };
-        for &(i, j) in pairs.iter().rev() {
-            let key = pair_key(i, j);
-            // Old pairs after this candidate that are candidates no more: bonded ones, kept.
-            while o > 0 && pair_key(ci[o - 1], cj[o - 1]) > key {
-                o -= 1;
-                w -= 1;
-                let (p, h) = ((ci[o], cj[o]), ch[o]);
-                put(w, ci, cj, ch, p, h);
+    /// The merge where every old pair carries into the new list (the old list is compact:
+    /// the pairs with a history): the old pairs are copied aside, and the new list, of
+    /// `lens[r]` pairs for each range r of first balls (its candidates `range(r).0`, its old
+    /// pairs `range(r).1`), is written into the old lists' memory (pages that are already the
+    /// process's, rather than fresh ones, each of which costs a page fault), the ranges in
+    /// parallel. The same list as [`BallContacts::merge_walk`] gives.
+    fn merge_carried<'p>(
+        &mut self,
+        lens: &[usize],
+        range: impl Fn(usize) -> (&'p [(u32, u32)], std::ops::Range<usize>) + Sync,
+    ) {
+        let total: usize = lens.iter().sum();
+        let mut keys = std::mem::take(&mut self.carried_keys);
+        let mut hist = std::mem::take(&mut self.carried_hist);
+        keys.clear();
+        keys.extend(self.i.iter().zip(&self.j).map(|(&i, &j)| pair_key(i, j)));
+        hist.clone_from(&self.hist);
+        // The lists' memory, emptied: every entry of the new list is written once below.
+        let mut state = std::mem::take(&mut self.state);
+        state.clear();
+        self.i.clear();
+        self.j.clear();
+        self.hist.clear();
+        self.i.reserve(total);
+        self.j.reserve(total);
+        self.hist.reserve(total);
+        state.reserve(total);
+        {
+            let mut parts = Vec::with_capacity(lens.len());
+            let (mut ri, mut rj, mut rh, mut rs) = (
+                &mut self.i.spare_capacity_mut()[..total],
+                &mut self.j.spare_capacity_mut()[..total],
+                &mut self.hist.spare_capacity_mut()[..total],
+                &mut state.spare_capacity_mut()[..total],
+            );
+            for &len in lens {
+                let (pi, ti) = ri.split_at_mut(len);
+                let (pj, tj) = rj.split_at_mut(len);
+                let (ph, th) = rh.split_at_mut(len);
+                let (ps, ts) = rs.split_at_mut(len);
+                parts.push((pi, pj, ph, ps));
+                (ri, rj, rh, rs) = (ti, tj, th, ts);
             }
-            w -= 1;
-            if o > 0 && pair_key(ci[o - 1], cj[o - 1]) == key {
-                o -= 1;
-                let h = ch[o];
-                put(w, ci, cj, ch, (i, j), h);
-            } else {
-                put(w, ci, cj, ch, (i, j), ContactHistory::default());
-            }
+            let (keys_ref, hist_ref) = (&keys, &hist);
+            parts
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(r, (pi, pj, ph, ps))| {
+                    let (new, old) = range(r);
+                    let mut w = 0;
+                    let key = |o: usize| keys_ref[o];
+                    let bonded = |o: usize| hist_ref[o].is_bonded();
+                    merge_walk_by(new, old, key, bonded, |i, j, from| {
+                        let h = from.map_or_else(ContactHistory::default, |o| hist_ref[o]);
+                        pi[w].write(i);
+                        pj[w].write(j);
+                        ph[w].write(h);
+                        ps[w].write(if h.is_fresh() { 0 } else { STATE_HIST });
+                        w += 1;
+                    });
+                    assert_eq!(w, pi.len(), "the two walks of range {r} agree");
+                });
         }
-        while o > 0 {
-            o -= 1;
-            w -= 1;
-            let (p, h) = ((ci[o], cj[o]), ch[o]);
-            put(w, ci, cj, ch, p, h);
+        // SAFETY: the parts cover entries 0..total of each list (the lens sum to total), and
+        // each part's walk wrote every one of its entries (asserted).
+        unsafe {
+            self.i.set_len(total);
+            self.j.set_len(total);
+            self.hist.set_len(total);
+            state.set_len(total);
         }
-        assert_eq!(w, 0, "the new list fills its {total} slots");
         self.state = state;
+        emptied(&mut keys);
+        emptied(&mut hist);
+        self.carried_keys = keys;
+        self.carried_hist = hist;
     }
 
     /// Walk new candidate pairs and the old pairs `old` (both sorted, covering the same range
@@ -636,29 +704,10 @@ impl<D: Dim> BallContacts<D> {
         &self,
         pairs: &[(u32, u32)],
         old: std::ops::Range<usize>,
-        mut emit: impl FnMut(u32, u32, Option<usize>),
+        emit: impl FnMut(u32, u32, Option<usize>),
     ) {
-        let mut o = old.start;
-        for &(i, j) in pairs {
-            let key = pair_key(i, j);
-            while o < old.end && pair_key(self.i[o], self.j[o]) < key {
-                if self.hist[o].is_bonded() {
-                    emit(self.i[o], self.j[o], Some(o));
-                }
-                o += 1;
-            }
-            if o < old.end && pair_key(self.i[o], self.j[o]) == key {
-                emit(i, j, Some(o));
-                o += 1;
-            } else {
-                emit(i, j, None);
-            }
-        }
-        for o in o..old.end {
-            if self.hist[o].is_bonded() {
-                emit(self.i[o], self.j[o], Some(o));
-            }
-        }
+        let key = |o: usize| pair_key(self.i[o], self.j[o]);
+        merge_walk_by(pairs, old, key, |o| self.hist[o].is_bonded(), emit);
     }
 
     /// Pair k's cold state (the default while none is stored).
