@@ -1279,11 +1279,11 @@ mod tests {
     }
 
     /// The usual rebuild, where every old pair with a history is a candidate again or bonded,
-    /// merges into the old lists' memory: the same list, histories and pair states as the
-    /// merge into new lists (the old lists' own memory is kept, and the new list's pairs
-    /// lie where their old ones did or after).
+    /// merges into the old lists' memory, by ranges in parallel: the same list, histories
+    /// and pair states as the merge into new lists, and the old lists' own memory is kept.
+    /// (20 000 balls: twenty ranges, each with bonded old pairs that are no candidates.)
     #[test]
-    fn rebuild_in_place_matches_the_merge_into_new_lists() {
+    fn rebuild_into_the_old_lists_matches_the_merge_into_new_lists() {
         use crate::contact::law::{ACTIVE, BONDED};
         let n = 20_000u32;
         let mut s = 41u64;
