@@ -169,6 +169,87 @@ pub fn find_pairs<D: Dim>(pos: &[D::Vector], radius: &[f64], skin: f64) -> Vec<(
     find_pairs_in::<D>(&mut Room::default(), pos, radius, skin)
 }
 
+/// The merged list of each range r of first balls (`lens[r]` pairs: its candidates and old
+/// pairs `range(r)`, walked as [`merge_walk_by`] with the old pairs' keys, histories and,
+/// with `extra`, cold records) appended to the empty lists `out` (first balls, second
+/// balls, histories, pair states, cold records), the ranges in parallel, each writing its
+/// part of their memory once.
+#[allow(clippy::type_complexity)]
+fn write_merge<'p, D: Dim>(
+    lens: &[usize],
+    range: impl Fn(usize) -> (&'p [(u32, u32)], std::ops::Range<usize>) + Sync,
+    key: impl Fn(usize) -> u64 + Sync,
+    hist: impl Fn(usize) -> ContactHistory<D> + Sync,
+    extra: Option<impl Fn(usize) -> ContactExtra<D> + Sync>,
+    out: (
+        &mut Vec<u32>,
+        &mut Vec<u32>,
+        &mut Vec<ContactHistory<D>>,
+        &mut Vec<u8>,
+        &mut Vec<ContactExtra<D>>,
+    ),
+) {
+    let total: usize = lens.iter().sum();
+    let (oi, oj, oh, os, ox) = out;
+    assert!(oi.is_empty() && oj.is_empty() && oh.is_empty() && os.is_empty() && ox.is_empty());
+    let nx = if extra.is_some() { total } else { 0 };
+    oi.reserve(total);
+    oj.reserve(total);
+    oh.reserve(total);
+    os.reserve(total);
+    ox.reserve(nx);
+    {
+        let mut parts = Vec::with_capacity(lens.len());
+        let (mut ri, mut rj, mut rh, mut rs, mut rx) = (
+            &mut oi.spare_capacity_mut()[..total],
+            &mut oj.spare_capacity_mut()[..total],
+            &mut oh.spare_capacity_mut()[..total],
+            &mut os.spare_capacity_mut()[..total],
+            &mut ox.spare_capacity_mut()[..nx],
+        );
+        for &len in lens {
+            let (pi, ti) = ri.split_at_mut(len);
+            let (pj, tj) = rj.split_at_mut(len);
+            let (ph, th) = rh.split_at_mut(len);
+            let (ps, ts) = rs.split_at_mut(len);
+            let (px, tx) = rx.split_at_mut(if nx > 0 { len } else { 0 });
+            parts.push((pi, pj, ph, ps, px));
+            (ri, rj, rh, rs, rx) = (ti, tj, th, ts, tx);
+        }
+        let (key, hist, extra) = (&key, &hist, &extra);
+        parts
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(r, (pi, pj, ph, ps, px))| {
+                let (new, old) = range(r);
+                let mut w = 0;
+                let bonded = |o: usize| hist(o).is_bonded();
+                merge_walk_by(new, old, key, bonded, |i, j, from| {
+                    let h = from.map_or_else(ContactHistory::default, hist);
+                    pi[w].write(i);
+                    pj[w].write(j);
+                    ph[w].write(h);
+                    ps[w].write(if h.is_fresh() { 0 } else { STATE_HIST });
+                    if let Some(x) = extra {
+                        px[w].write(from.map_or_else(ContactExtra::default, x));
+                    }
+                    w += 1;
+                });
+                assert_eq!(w, pi.len(), "the two walks of range {r} agree");
+            });
+    }
+    // SAFETY: the parts cover entries 0..total of each list (the lens sum to total; the
+    // cold records only with `extra`), and each part's walk wrote every one of its entries
+    // (asserted).
+    unsafe {
+        oi.set_len(total);
+        oj.set_len(total);
+        oh.set_len(total);
+        os.set_len(total);
+        ox.set_len(nx);
+    }
+}
+
 /// A rebuild's working arrays, lent from one rebuild to the next where small (see
 /// [`KEEP_BYTES`]): the allocator gives a freed block of the heap's top back to the system,
 /// and the next rebuild faults its pages in afresh, at a few microseconds each (flow20k:
@@ -520,52 +601,23 @@ impl<D: Dim> BallContacts<D> {
             v.shrink_to_fit();
         }
         self.hist.shrink_to_fit();
-        let mut ns = reused(&mut self.state, total, 0);
-        let this = &*self;
         let dense = !self.extra.is_empty();
-        let mut ni = vec![0u32; total];
-        let mut nj = vec![0u32; total];
-        let mut nh = vec![ContactHistory::<D>::default(); total];
-        let mut nx = vec![ContactExtra::<D>::default(); if dense { total } else { 0 }];
-        {
-            let mut parts = Vec::with_capacity(nr);
-            let (mut ri, mut rj, mut rh, mut rs) =
-                (&mut ni[..], &mut nj[..], &mut nh[..], &mut ns[..]);
-            let mut rx = &mut nx[..];
-            for &len in &lens {
-                let (pi, ti) = ri.split_at_mut(len);
-                let (pj, tj) = rj.split_at_mut(len);
-                let (ph, th) = rh.split_at_mut(len);
-                let (ps, ts) = rs.split_at_mut(len);
-                let (px, tx) = rx.split_at_mut(if dense { len } else { 0 });
-                parts.push((pi, pj, ph, ps, px));
-                (ri, rj, rh, rs, rx) = (ti, tj, th, ts, tx);
-            }
-            parts
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(r, (pi, pj, ph, ps, px))| {
-                    let (new, old) = range(r);
-                    let mut w = 0;
-                    this.merge_walk(new, old, |i, j, from| {
-                        pi[w] = i;
-                        pj[w] = j;
-                        if let Some(o) = from {
-                            ph[w] = this.hist[o];
-                            ps[w] = if this.hist[o].is_fresh() {
-                                0
-                            } else {
-                                STATE_HIST
-                            };
-                            if dense {
-                                px[w] = this.extra[o];
-                            }
-                        }
-                        w += 1;
-                    });
-                    assert_eq!(w, pi.len(), "the two walks of range {r} agree");
-                });
-        }
+        let mut ni = Vec::with_capacity(total);
+        let mut nj = Vec::with_capacity(total);
+        let mut nh = Vec::with_capacity(total);
+        let mut nx = Vec::with_capacity(if dense { total } else { 0 });
+        let mut ns = std::mem::take(&mut self.state);
+        ns.clear();
+        ns.reserve(total);
+        let this = &*self;
+        write_merge(
+            &lens,
+            range,
+            |o| pair_key(this.i[o], this.j[o]),
+            |o| this.hist[o],
+            dense.then_some(|o: usize| this.extra[o]),
+            (&mut ni, &mut nj, &mut nh, &mut ns, &mut nx),
+        );
         self.i = ni;
         self.j = nj;
         self.hist = nh;
@@ -629,66 +681,33 @@ impl<D: Dim> BallContacts<D> {
         lens: &[usize],
         range: impl Fn(usize) -> (&'p [(u32, u32)], std::ops::Range<usize>) + Sync,
     ) {
-        let total: usize = lens.iter().sum();
         let mut keys = std::mem::take(&mut self.carried_keys);
         let mut hist = std::mem::take(&mut self.carried_hist);
         keys.clear();
         keys.extend(self.i.iter().zip(&self.j).map(|(&i, &j)| pair_key(i, j)));
         hist.clone_from(&self.hist);
-        // The lists' memory, emptied: every entry of the new list is written once below.
+        // The lists' memory, emptied: every entry of the new list is written once into it.
         let mut state = std::mem::take(&mut self.state);
-        state.clear();
-        self.i.clear();
-        self.j.clear();
+        for v in [&mut self.i, &mut self.j] {
+            v.clear();
+        }
         self.hist.clear();
-        self.i.reserve(total);
-        self.j.reserve(total);
-        self.hist.reserve(total);
-        state.reserve(total);
-        {
-            let mut parts = Vec::with_capacity(lens.len());
-            let (mut ri, mut rj, mut rh, mut rs) = (
-                &mut self.i.spare_capacity_mut()[..total],
-                &mut self.j.spare_capacity_mut()[..total],
-                &mut self.hist.spare_capacity_mut()[..total],
-                &mut state.spare_capacity_mut()[..total],
-            );
-            for &len in lens {
-                let (pi, ti) = ri.split_at_mut(len);
-                let (pj, tj) = rj.split_at_mut(len);
-                let (ph, th) = rh.split_at_mut(len);
-                let (ps, ts) = rs.split_at_mut(len);
-                parts.push((pi, pj, ph, ps));
-                (ri, rj, rh, rs) = (ti, tj, th, ts);
-            }
-            let (keys_ref, hist_ref) = (&keys, &hist);
-            parts
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(r, (pi, pj, ph, ps))| {
-                    let (new, old) = range(r);
-                    let mut w = 0;
-                    let key = |o: usize| keys_ref[o];
-                    let bonded = |o: usize| hist_ref[o].is_bonded();
-                    merge_walk_by(new, old, key, bonded, |i, j, from| {
-                        let h = from.map_or_else(ContactHistory::default, |o| hist_ref[o]);
-                        pi[w].write(i);
-                        pj[w].write(j);
-                        ph[w].write(h);
-                        ps[w].write(if h.is_fresh() { 0 } else { STATE_HIST });
-                        w += 1;
-                    });
-                    assert_eq!(w, pi.len(), "the two walks of range {r} agree");
-                });
-        }
-        // SAFETY: the parts cover entries 0..total of each list (the lens sum to total), and
-        // each part's walk wrote every one of its entries (asserted).
-        unsafe {
-            self.i.set_len(total);
-            self.j.set_len(total);
-            self.hist.set_len(total);
-            state.set_len(total);
-        }
+        state.clear();
+        let (keys_ref, hist_ref) = (&keys, &hist);
+        write_merge(
+            lens,
+            range,
+            |o| keys_ref[o],
+            |o| hist_ref[o],
+            None::<fn(usize) -> ContactExtra<D>>,
+            (
+                &mut self.i,
+                &mut self.j,
+                &mut self.hist,
+                &mut state,
+                &mut Vec::new(),
+            ),
+        );
         self.state = state;
         emptied(&mut keys);
         emptied(&mut hist);
