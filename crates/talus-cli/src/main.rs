@@ -59,8 +59,22 @@ fn fix_allocator_threshold() {
     }
 }
 
+/// A closed standard output (`talus bench ... | head -n 3`) ends the program quietly, as it
+/// does any Unix tool, instead of panicking at the next print: Rust's runtime ignores
+/// SIGPIPE, which turns the broken pipe into an error that `println!` panics on. What a run
+/// writes to files is not affected: its outputs are written atomically, and it prints its
+/// summary after them.
+fn quiet_broken_pipe() {
+    #[cfg(unix)]
+    // SAFETY: restores the default disposition of one signal, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
     fix_allocator_threshold();
+    quiet_broken_pipe();
     let cli = Cli::parse();
     let r = match &cli.command {
         Command::Bench { case } => cmd_bench::run(case),

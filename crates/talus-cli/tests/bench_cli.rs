@@ -82,3 +82,45 @@ fn collapse_prints_ns_per_ball_step_and_kinetic_energy_last() {
     assert!(err.contains("bad.xyz") && err.contains("line 2"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A reader that stops early (`| head`) ends the program quietly: killed by SIGPIPE, as any
+/// Unix tool, or done before it noticed; never a panic. The pipe's reading end is closed
+/// right after the start, long before the first line (printed after the file is read and
+/// 50 steps run), so that the first print meets a closed pipe.
+#[cfg(unix)]
+#[test]
+fn a_closed_standard_output_ends_the_bench_quietly() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let dir = std::env::temp_dir().join(format!("talus-bench-pipe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("col.xyz");
+    write_column(&f, false);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["bench", "collapse", "--input", f.to_str().unwrap()])
+        .args(["--steps", "50", "--threads", "1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        status.success() || status.signal() == Some(SIGPIPE),
+        "{status:?}: {err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// SIGPIPE's number (13 on every Unix that talus builds for).
+#[cfg(unix)]
+const SIGPIPE: i32 = 13;
