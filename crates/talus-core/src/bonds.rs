@@ -88,6 +88,17 @@ pub struct BondStore<D: Dim> {
     pub joint_rules: Vec<JointRule<D>>,
 }
 
+/// What [`World::install_joints`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct JointsInstalled {
+    /// Pairs that now carry the set's smooth joint.
+    pub joints: usize,
+    /// Of those, pairs whose intact parallel or contact bond the joint replaced.
+    pub replaced_bonds: usize,
+    /// Of those, pairs whose smooth joint from an earlier set the joint replaced.
+    pub replaced_joints: usize,
+}
+
 /// A persistent joint set (see [`World::install_joints`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(bound = "")]
@@ -416,24 +427,28 @@ impl<D: Dim> World<D> {
     /// Give every pair within `gap` whose centres lie on opposite sides of a plane of `set`
     /// the smooth-joint model (replacing a parallel or contact bond there, which is then
     /// removed without counting as a crack). `materials`: only pairs of this material pair.
+    /// A pair that already carries a smooth joint (from an earlier set) takes this one
+    /// instead, as PFC's re-installation sets the model anew on every contact in range: where
+    /// sets overlap, the later one holds.
     /// The set stays registered: pairs that later come within the neighbour-list range
     /// across it get an unbonded, large-strain smooth joint (active while touching), so that
-    /// sliding along the plane keeps joint behaviour beyond the first contacts.
-    /// Returns the number of joint contacts.
+    /// sliding along the plane keeps joint behaviour beyond the first contacts; there too the
+    /// latest set that cuts a pair is the one it gets.
+    /// Returns how many joints were installed and what they replaced.
     pub fn install_joints(
         &mut self,
         set: &JointSet<D>,
         p: &SmoothJointParams,
         gap: f64,
         materials: Option<(u16, u16)>,
-    ) -> Result<usize, String> {
+    ) -> Result<JointsInstalled, String> {
         p.validate()?;
         // (The set is registered after its pairs get their joints: registered first, the
         // priming rebuild of an unprimed world gave them the unbonded large-strain joints of
         // later contacts, and these parameters went unused.)
         self.ensure_pairs_within(gap)?;
         let b = &self.balls;
-        let mut added = 0;
+        let mut done = JointsInstalled::default();
         for k in 0..self.contacts.len() {
             let (i, j) = (self.contacts.i[k] as usize, self.contacts.j[k] as usize);
             let (m1, m2) = (b.material[i], b.material[j]);
@@ -453,7 +468,9 @@ impl<D: Dim> World<D> {
             if old != NO_BOND {
                 let ob = &mut self.bonds.bonds[old as usize];
                 if ob.kind == BondKind::Joint {
-                    continue;
+                    done.replaced_joints += 1;
+                } else if ob.is_bonded() {
+                    done.replaced_bonds += 1;
                 }
                 if ob.is_bonded() {
                     self.bonds.initial -= 1;
@@ -470,7 +487,7 @@ impl<D: Dim> World<D> {
             }
             attach_bond(&mut self.contacts, k, self.bonds.bonds.len() as u32);
             self.bonds.bonds.push(bond);
-            added += 1;
+            done.joints += 1;
         }
         self.bonds.joint_rules.push(JointRule {
             set: *set,
@@ -479,7 +496,7 @@ impl<D: Dim> World<D> {
         });
         // The bond stiffness enters the critical timestep: recompute it before the next cycle.
         self.invalidate();
-        Ok(added)
+        Ok(done)
     }
 
     /// Called after each neighbour-list rebuild: pairs without a bond that cross a registered
@@ -496,7 +513,8 @@ impl<D: Dim> World<D> {
             }
             let (i, j) = (c.i[k] as usize, c.j[k] as usize);
             let (m1, m2) = (b.material[i], b.material[j]);
-            for rule in &self.bonds.joint_rules {
+            // The latest set first, as `install_joints` lets a later set hold.
+            for rule in self.bonds.joint_rules.iter().rev() {
                 if let Some((a, q)) = rule.materials {
                     if !((a == m1 && q == m2) || (a == m2 && q == m1)) {
                         continue;
@@ -1030,6 +1048,94 @@ mod tests {
         assert!(worst < 1e-4, "drift {worst:.2e} of the kinetic energy");
     }
 
+    /// Two joint sets that cut the same pairs: the later install replaces the earlier joint
+    /// and says so, the bonded joint it replaces leaves the initial bond count, and a pair
+    /// that comes within range later takes the later set's joint too.
+    #[test]
+    fn a_later_joint_set_replaces_an_earlier_one_where_both_cut() {
+        use glam::DVec3;
+        let r = 0.01;
+        let mut w = World::<D3>::new(ContactTable::uniform(
+            1,
+            ContactModel::linear_deformability(1e9, 2.0, 0.5),
+        ));
+        // Pair (0, 1) touches across the plane x = r; balls 2 and 3, further along y, lie
+        // across it too, out of the neighbour range (a gap of 2r against a skin of r/2).
+        w.balls.add(DVec3::ZERO, r, 2000.0, 0);
+        w.balls.add(DVec3::new(2.0 * r, 0.0, 0.0), r, 2000.0, 0);
+        w.balls.add(DVec3::new(0.0, 10.0 * r, 0.0), r, 2000.0, 0);
+        w.balls
+            .add(DVec3::new(4.0 * r, 10.0 * r, 0.0), r, 2000.0, 0);
+        w.skin = 0.5 * r;
+        let params = |friction: f64, bonded: bool| SmoothJointParams {
+            kn: 5e10,
+            ks: 2.5e10,
+            friction,
+            dilation: 0.0,
+            bonded,
+            ten: if bonded { 1e6 } else { 0.0 },
+            coh: if bonded { 1e6 } else { 0.0 },
+            fa: 0.0,
+            rmul: 1.0,
+            large_strain: false,
+        };
+        let at = DVec3::new(r, 0.0, 0.0);
+        let (a, b) = (
+            JointSet::plane(90.0, 90.0, at),
+            JointSet::plane(80.0, 90.0, at),
+        );
+        let first = w
+            .install_joints(&a, &params(0.3, true), 1e-6, None)
+            .unwrap();
+        assert_eq!(
+            first,
+            JointsInstalled {
+                joints: 1,
+                replaced_bonds: 0,
+                replaced_joints: 0
+            }
+        );
+        assert_eq!(w.bond_counts().initial, 1);
+        let second = w
+            .install_joints(&b, &params(0.6, false), 1e-6, None)
+            .unwrap();
+        assert_eq!(
+            second,
+            JointsInstalled {
+                joints: 1,
+                replaced_bonds: 0,
+                replaced_joints: 1
+            }
+        );
+        // The bonded joint of the first set is gone and not a crack; the pair has the second.
+        assert_eq!(w.bond_counts().initial, 0);
+        let pair = |w: &World<D3>, i: u32, j: u32| {
+            (0..w.contacts.len())
+                .find(|&k| (w.contacts.i[k], w.contacts.j[k]) == (i, j))
+                .expect("the pair is listed")
+        };
+        let bond_of = |w: &World<D3>, i: u32, j: u32| {
+            w.bonds().bonds[w.contacts.extra_at(pair(w, i, j)).bond as usize]
+        };
+        let held = bond_of(&w, 0, 1);
+        assert_eq!(
+            (held.kind, held.mu, held.is_bonded()),
+            (BondKind::Joint, 0.6, false)
+        );
+        let normal_b = b.cut(w.balls.pos[0], w.balls.pos[1]).unwrap();
+        assert!((held.jn - normal_b / normal_b.norm()).length() < 1e-15);
+        // Balls 2 and 3 come within range (a gap of r/10): the rebuild gives their new pair
+        // the later set's joint, unbonded and large-strain.
+        w.balls.pos[3].x = 2.1 * r;
+        w.invalidate();
+        w.prime_now().unwrap();
+        let later = bond_of(&w, 2, 3);
+        assert_eq!(
+            (later.kind, later.mu, later.large_strain),
+            (BondKind::Joint, 0.6, true)
+        );
+    }
+
     /// Two free spheres across an unbonded smooth joint whose plane is normal to their line
     /// of centres (k_nĀ as the contacts above, k_s = k_n/2, μ = 0.3, dilation `psi`), without
     /// gravity or damping, thrown together and sideways, so that the joint slides while it
@@ -1057,7 +1163,7 @@ mod tests {
             large_strain: false,
         };
         let set = JointSet::plane(90.0, 90.0, DVec3::new(r, 0.0, 0.0));
-        assert_eq!(w.install_joints(&set, &p, 1e-6, None).unwrap(), 1);
+        assert_eq!(w.install_joints(&set, &p, 1e-6, None).unwrap().joints, 1);
         let bd = w.bonds().bonds[0];
         let (kn, _, _, _) = bd.stiffness();
         let omega = (kn / (0.5 * w.balls.mass[0])).sqrt();

@@ -793,7 +793,10 @@ pub fn direct_shear<D: Dim>(m: &Material) -> Result<Vec<(Run, Specimen<D>)>, Lab
                 .world
                 .install_joints(&set, &j.params(), 0.05 * s.rmin, None)
                 .map_err(LabError::Material)?;
-            notes.push(format!("smooth joint on the shear plane: {nj} contacts"));
+            notes.push(format!(
+                "smooth joint on the shear plane: {} contacts ({} bonds replaced)",
+                nj.joints, nj.replaced_bonds
+            ));
         }
         if m.joint.is_some() {
             // Balls across a smooth joint may overlap and slide past each other (MODELS.md
