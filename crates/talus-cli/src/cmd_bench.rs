@@ -92,6 +92,9 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
             w.balls.spin[k] = DVec3::from_array(s[k]);
         }
     }
+    // The balls hold the state now: the parsed columns (7 MiB for 100k balls with
+    // velocities) are not kept through the run.
+    drop(records);
     w.walls.push(Wall::plane("floor", DVec3::ZERO, DVec3::Z, 0));
     if let Some(hw) = a.side_walls {
         if hw.is_nan() || hw <= 0.0 {
