@@ -615,7 +615,7 @@ impl<D: Dim> World<D> {
 /// the BONDED flag, touching or not): the bond for one cycle and, beside a parallel bond, the
 /// linear contact while touching. A failure is pushed to `events`; a broken parallel or
 /// contact bond then leaves the pair (a smooth joint stays with it).
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn bonded_pair<D: Dim>(
     m: &ContactModel,

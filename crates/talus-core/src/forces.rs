@@ -382,7 +382,8 @@ struct Composed<'a, D: Dim> {
 }
 
 impl<D: Dim> PairLaw<D> for Composed<'_, D> {
-    #[inline]
+    // (Always inlined: into the AVX2 build of the pair loop too.)
+    #[inline(always)]
     fn eval(
         &self,
         a: &Kin<D>,
@@ -451,109 +452,18 @@ where
     L: PairLaw<D>,
 {
     let nb = v.xr.len();
-    let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
-    let energy = GENERAL && v.energy;
     let block = force_block(nb);
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = is_x86_feature_detected!("avx2");
     let blocks = schedule.run(nb.div_ceil(block), Pass::Pairs, |blk| {
-        let base = blk * block;
-        let end = ((blk + 1) * block).min(nb);
-        // SAFETY: balls base..end belong to this task alone.
-        let (fb, mb, gb) = unsafe { block_sums::<D, MAG>(v, base, end) };
-        let mut watch = OverlapWatch::default();
-        let mut breaks = Vec::new();
-        for i in base..end {
-            let (pi, ri) = xr[i];
-            let ki = &kin[i];
-            let mut fi = fb[i - base];
-            let mut ti = mb[i - base];
-            let mut mag = if MAG { gb[i - base] } else { 0.0 };
-            for k in start[i] as usize..start[i + 1] as usize {
-                let j = cj[k] as usize;
-                let (pj, rj) = xr[j];
-                let d = pj - pi;
-                let d2 = d.norm2();
-                let rs = ri + rj;
-                // SAFETY: pair k belongs to ball i's range only.
-                let st = unsafe { v.state.get(k) };
-                if d2 >= rs * rs {
-                    // A bonded pair is evaluated every cycle whatever its gap; an active
-                    // contact goes through the law once more as it opens, so that the
-                    // energy ledger books the second half of its last dashpot force.
-                    let keep = GENERAL && *st != 0 && {
-                        let h = unsafe { v.hist.get(k) };
-                        h.is_bonded() || (energy && h.is_active())
-                    };
-                    if !keep {
-                        forget_far(v, k, st);
-                        if energy {
-                            unsafe { *v.en.get(k) = [0.0; 3] };
-                        }
-                        continue;
-                    }
-                }
-                // The specialised law has no cold record (and the list may store none).
-                let mut no_extra = ContactExtra::default();
-                let (h, x) = unsafe {
-                    let x = if GENERAL {
-                        v.extra.get(k)
-                    } else {
-                        &mut no_extra
-                    };
-                    (v.hist.get(k), x)
-                };
-                let dist = d2.sqrt();
-                let n = if dist > 0.0 {
-                    d * (1.0 / dist)
-                } else {
-                    D::Vector::from3([1.0, 0.0, 0.0])
-                };
-                let gap = dist - rs;
-                let ai = n * (ri + 0.5 * gap);
-                let aj = n * (-(rj + 0.5 * gap));
-                let kj = &kin[j];
-                let vc = (kj.vel + D::cross_av(kj.spin, aj)) - (ki.vel + D::cross_av(ki.spin, ai));
-                let g = Geom {
-                    pi,
-                    n,
-                    gap,
-                    ri,
-                    rj,
-                    ai,
-                    vc,
-                };
-                let mut e = [0.0; 3];
-                let (f, m) = law.eval(ki, kj, &g, h, x, &mut breaks, &mut e);
-                let tj = D::cross_vv(aj, f) + m;
-                fi -= f;
-                ti += D::cross_vv(ai, -f) - m;
-                let fnorm = if MAG { f.norm() } else { 0.0 };
-                mag += fnorm;
-                let hs = if h.is_fresh() { 0 } else { STATE_HIST };
-                let sums = (&mut *fb, &mut *mb, &mut *gb);
-                share_j::<D, MAG>(v, k, j, base..end, sums, PairForce { f, tj }, fnorm, hs);
-                if energy {
-                    unsafe { *v.en.get(k) = e };
-                }
-                // Compare without dividing; the ratio is formed only for offenders.
-                if -gap > v.overlap_limit * ri.min(rj) {
-                    watch_overlap(&mut watch, gap, (i, ri), (j, rj));
-                }
-            }
-            fb[i - base] = fi;
-            mb[i - base] = ti;
-            if MAG {
-                gb[i - base] = mag;
-            }
+        let (base, end) = (blk * block, ((blk + 1) * block).min(nb));
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: AVX2 is present; balls base..end belong to this task alone.
+            return unsafe { pair_block_avx2::<D, L, GENERAL, MAG>(v, law, base, end) };
         }
-        // SAFETY: as above.
-        let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
-        let found = Watches {
-            watch,
-            bounded: false,
-            wall_watch,
-            walls_bounded,
-        };
-        (found, breaks)
+        // SAFETY: balls base..end belong to this task alone.
+        unsafe { pair_block::<D, L, GENERAL, MAG>(v, law, base, end) }
     });
     // Order-preserving reduction: break events come out in ball order.
     let mut found = Watches::default();
@@ -565,6 +475,136 @@ where
     // The scalar loops do not measure their shares (nor does an empty pass).
     found.bounded = false;
     PairPass { found, breaks: all }
+}
+
+/// [`pair_block`] compiled for AVX2 (its scalar arithmetic in VEX form, which names three
+/// registers and so saves the copies that two-register SSE needs). No operation is fused,
+/// so the bits are the plain build's.
+///
+/// # Safety
+/// AVX2 must be present; as [`pair_block`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pair_block_avx2<D: Dim, L: PairLaw<D>, const GENERAL: bool, const MAG: bool>(
+    v: &Views<D>,
+    law: &L,
+    base: usize,
+    end: usize,
+) -> (Watches, Vec<BreakEvent<D>>) {
+    pair_block::<D, L, GENERAL, MAG>(v, law, base, end)
+}
+
+/// The pairs of force block base..end through `law` (the task of [`block_pass`]).
+///
+/// # Safety
+/// Balls base..end, and their pairs, must belong to the calling task alone.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // the index addresses several arrays
+unsafe fn pair_block<D: Dim, L: PairLaw<D>, const GENERAL: bool, const MAG: bool>(
+    v: &Views<D>,
+    law: &L,
+    base: usize,
+    end: usize,
+) -> (Watches, Vec<BreakEvent<D>>) {
+    let (xr, kin, cj, start) = (v.xr, v.kin, v.cj, v.start);
+    let energy = GENERAL && v.energy;
+    // SAFETY: balls base..end belong to this task alone.
+    let (fb, mb, gb) = unsafe { block_sums::<D, MAG>(v, base, end) };
+    let mut watch = OverlapWatch::default();
+    let mut breaks = Vec::new();
+    for i in base..end {
+        let (pi, ri) = xr[i];
+        let ki = &kin[i];
+        let mut fi = fb[i - base];
+        let mut ti = mb[i - base];
+        let mut mag = if MAG { gb[i - base] } else { 0.0 };
+        for k in start[i] as usize..start[i + 1] as usize {
+            let j = cj[k] as usize;
+            let (pj, rj) = xr[j];
+            let d = pj - pi;
+            let d2 = d.norm2();
+            let rs = ri + rj;
+            // SAFETY: pair k belongs to ball i's range only.
+            let st = unsafe { v.state.get(k) };
+            if d2 >= rs * rs {
+                // A bonded pair is evaluated every cycle whatever its gap; an active
+                // contact goes through the law once more as it opens, so that the
+                // energy ledger books the second half of its last dashpot force.
+                let keep = GENERAL && *st != 0 && {
+                    let h = unsafe { v.hist.get(k) };
+                    h.is_bonded() || (energy && h.is_active())
+                };
+                if !keep {
+                    forget_far(v, k, st);
+                    if energy {
+                        unsafe { *v.en.get(k) = [0.0; 3] };
+                    }
+                    continue;
+                }
+            }
+            // The specialised law has no cold record (and the list may store none).
+            let mut no_extra = ContactExtra::default();
+            let (h, x) = unsafe {
+                let x = if GENERAL {
+                    v.extra.get(k)
+                } else {
+                    &mut no_extra
+                };
+                (v.hist.get(k), x)
+            };
+            let dist = d2.sqrt();
+            let n = if dist > 0.0 {
+                d * (1.0 / dist)
+            } else {
+                D::Vector::from3([1.0, 0.0, 0.0])
+            };
+            let gap = dist - rs;
+            let ai = n * (ri + 0.5 * gap);
+            let aj = n * (-(rj + 0.5 * gap));
+            let kj = &kin[j];
+            let vc = (kj.vel + D::cross_av(kj.spin, aj)) - (ki.vel + D::cross_av(ki.spin, ai));
+            let g = Geom {
+                pi,
+                n,
+                gap,
+                ri,
+                rj,
+                ai,
+                vc,
+            };
+            let mut e = [0.0; 3];
+            let (f, m) = law.eval(ki, kj, &g, h, x, &mut breaks, &mut e);
+            let tj = D::cross_vv(aj, f) + m;
+            fi -= f;
+            ti += D::cross_vv(ai, -f) - m;
+            let fnorm = if MAG { f.norm() } else { 0.0 };
+            mag += fnorm;
+            let hs = if h.is_fresh() { 0 } else { STATE_HIST };
+            let sums = (&mut *fb, &mut *mb, &mut *gb);
+            share_j::<D, MAG>(v, k, j, base..end, sums, PairForce { f, tj }, fnorm, hs);
+            if energy {
+                unsafe { *v.en.get(k) = e };
+            }
+            // Compare without dividing; the ratio is formed only for offenders.
+            if -gap > v.overlap_limit * ri.min(rj) {
+                watch_overlap(&mut watch, gap, (i, ri), (j, rj));
+            }
+        }
+        fb[i - base] = fi;
+        mb[i - base] = ti;
+        if MAG {
+            gb[i - base] = mag;
+        }
+    }
+    // SAFETY: as above.
+    let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
+    let found = Watches {
+        watch,
+        bounded: false,
+        wall_watch,
+        walls_bounded,
+    };
+    (found, breaks)
 }
 
 /// The force, moment and Σ|F| sums of balls base..end, zeroed (Σ|F| only with `MAG`).

@@ -473,7 +473,7 @@ impl Dim for D3 {
             p * c + n.cross(p) * s
         }
     }
-    #[inline]
+    #[inline(always)]
     fn follow_plane_ang(w: DVec3, n: DVec3, twist: f64) -> DVec3 {
         Self::follow_plane(w, n, twist)
     }

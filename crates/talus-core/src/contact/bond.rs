@@ -475,7 +475,7 @@ impl<D: Dim> BondForce<D> {
 
 /// One cycle of any bond kind. Does nothing (zero force) for a broken parallel or contact
 /// bond.
-#[inline]
+#[inline(always)]
 pub fn update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce<D> {
     match b.kind {
         BondKind::Parallel => parallel_update(b, k),
@@ -487,7 +487,7 @@ pub fn update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce<D> {
 /// One cycle of a linear parallel bond (MODELS.md §4.3–4.5): rotate the stored shear force
 /// and bend moment with the contact plane, add the increments, then check tension (peripheral
 /// σ̄ ≥ σ̄_c) and shear (τ̄ ≥ τ̄_c). On failure the bond carries nothing from this cycle on.
-#[inline]
+#[inline(always)]
 pub fn parallel_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce<D> {
     if b.state != BONDED {
         return BondForce::NONE;
@@ -540,7 +540,7 @@ pub fn parallel_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondFo
 /// contact stiffnesses, from zero at bonding, tension allowed, no Coulomb limit; breaks when
 /// the tension reaches T_F (all force removed) or |F_s| reaches S_F (forces handed to the
 /// linear contact when they are admissible there, otherwise reduced to the Coulomb limit).
-#[inline]
+#[inline(always)]
 pub fn contact_update<D: Dim>(b: &mut Bond<D>, k: &BondKinematics<D>) -> BondForce<D> {
     if b.state != BONDED {
         return BondForce::NONE;

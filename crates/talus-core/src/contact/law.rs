@@ -195,7 +195,7 @@ pub fn coulomb_cap<V: Vector>(fs_trial: V, fs_max: f64) -> (V, bool) {
 
 /// One cycle of the contact law. Updates `h` and returns the forces. `dt` [s].
 /// With `energy`, also returns the dissipated and stored energies.
-#[inline]
+#[inline(always)]
 pub fn evaluate<D: Dim>(
     m: &ContactModel,
     p: &PairState<D>,
