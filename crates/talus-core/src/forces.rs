@@ -747,7 +747,7 @@ impl<'a, D: Dim> WallsNow<'a, D> {
 
 /// One ball's wall contacts for this cycle, with one contact per shared edge or vertex.
 /// Returns (force, moment) on the ball and writes per-entry wall forces.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn ball_wall_contacts<D: Dim>(
     b: usize,
@@ -780,7 +780,7 @@ fn ball_wall_contacts<D: Dim>(
     }
 }
 
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn wall_core<D: Dim>(
     b: usize,
@@ -942,7 +942,7 @@ fn plane_contacts<D: Dim>(
 /// One touching wall contact (or, with `opening`, one that has just opened, for the energy
 /// ledger) at closest point `cp`, `dist` from the ball's centre: its force and moment on the
 /// ball added to `sums`, the entry's force and point written.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn touching_wall<D: Dim>(
     b: usize,
@@ -1564,6 +1564,9 @@ pub(crate) struct WallPass<'a, D: Dim> {
     /// The plane contacts of spheres four at a time, where the processor and the law allow.
     #[cfg(target_arch = "x86_64")]
     planes4: Option<simd::planes::Planes>,
+    /// Whether the processor has AVX2 (the other contacts then take an AVX2 build).
+    #[cfg(target_arch = "x86_64")]
+    avx2: bool,
 }
 
 /// What [`WallPass`] is made from: the wall contacts, the walls and the per-entry sums.
@@ -1603,6 +1606,8 @@ impl<'a, D: Dim> WallPass<'a, D> {
             walls: now,
             #[cfg(target_arch = "x86_64")]
             planes4,
+            #[cfg(target_arch = "x86_64")]
+            avx2: is_x86_feature_detected!("avx2"),
         })
     }
 
@@ -1691,8 +1696,32 @@ impl<'a, D: Dim> WallPass<'a, D> {
             mat: k.material as u16,
         };
         let ents = self.ents.range(ents.start, ents.end);
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: AVX2 is present (`avx2`).
+            return one_ball_walls_avx2(b, &ball, &self.walls, ents, p, watch);
+        }
         one_ball_walls(b, &ball, &self.walls, ents, p, watch)
     }
+}
+
+/// [`one_ball_walls`] compiled for AVX2, with the contacts' geometry and laws inlined (as
+/// [`pair_block_avx2`]: the same operations, so the same bits, in fewer instructions).
+///
+/// # Safety
+/// AVX2 must be present.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn one_ball_walls_avx2<D: Dim>(
+    b: usize,
+    ball: &BallNow<D>,
+    walls: &WallsNow<D>,
+    ents: &mut [WallContact<D>],
+    p: &ForceParams<D>,
+    watch: &mut OverlapWatch,
+) -> (D::Vector, D::Ang) {
+    let mut en = [0.0; 4];
+    ball_wall_contacts(b, ball, walls, ents, p, watch, &mut en)
 }
 
 /// One ball's wall contacts for [`WallPass`], kept out of its scan.

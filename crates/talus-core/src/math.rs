@@ -497,7 +497,7 @@ impl Dim for D3 {
         q.to_axis_angle().1.abs()
     }
     /// Closest point on triangle (Ericson, Real-Time Collision Detection §5.1.5: Voronoi regions).
-    #[inline]
+    #[inline(always)]
     fn closest_on_facet(p: DVec3, v: &[DVec3]) -> (DVec3, Feature) {
         let (a, b, c) = (v[0], v[1], v[2]);
         let ab = b - a;
