@@ -440,9 +440,9 @@ struct Views<'a, D: Dim> {
     p: &'a ForceParams<'a, D>,
 }
 
-/// The pair loop. `GENERAL`: bonded pairs and energy tracking may be present (far pairs can
-/// still need the law); `MAG`: accumulate Σ|F| per ball.
-#[allow(clippy::needless_range_loop)] // the index addresses several arrays
+/// The pair loop, one task per force block ([`pair_block`]). `GENERAL`: bonded pairs and
+/// energy tracking may be present (far pairs can still need the law); `MAG`: accumulate Σ|F|
+/// per ball.
 fn block_pass<D: Dim, L, const GENERAL: bool, const MAG: bool>(
     v: &Views<D>,
     law: &L,
