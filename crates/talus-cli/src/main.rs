@@ -61,9 +61,9 @@ fn fix_allocator_threshold() {
 
 /// A closed standard output (`talus bench ... | head -n 3`) ends the program quietly, as it
 /// does any Unix tool, instead of panicking at the next print: Rust's runtime ignores
-/// SIGPIPE, which turns the broken pipe into an error that `println!` panics on. What a run
-/// writes to files is not affected: its outputs are written atomically, and it prints its
-/// summary after them.
+/// SIGPIPE, which turns the broken pipe into an error that `println!` panics on. A run loses
+/// no results to it: it prints to standard output only before it starts and once its
+/// outputs are written (its progress goes to standard error).
 fn quiet_broken_pipe() {
     #[cfg(unix)]
     // SAFETY: restores the default disposition of one signal, before any thread starts.
