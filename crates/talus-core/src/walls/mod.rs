@@ -342,27 +342,24 @@ impl<D: Dim> Wall<D> {
                 } else {
                     out.extend(0..m.facets.len() as u32);
                 }
-                // Exact distance filter, then sort and dedupe.
-                let mut w = start;
-                for r in start..out.len() {
-                    let k = out[r];
-                    let v = m.facet_vertices(k as usize);
-                    let (c, _) = D::closest_on_facet(pl, &v[..D::FACET_VERTS]);
-                    if (pl - c).norm() < range {
-                        out[w] = k;
-                        w += 1;
-                    }
-                }
-                out.truncate(w);
+                // Sorted and deduplicated first (a facet is listed in every grid cell its box
+                // meets, so a query returns most several times), then the exact distance
+                // filter, once per facet.
                 out[start..].sort_unstable();
                 let mut last = u32::MAX;
                 let mut w = start;
                 for r in start..out.len() {
-                    if out[r] != last {
-                        last = out[r];
-                        out[w] = last;
-                        w += 1;
+                    let k = out[r];
+                    if k == last {
+                        continue;
                     }
+                    last = k;
+                    let v = m.facet_vertices(k as usize);
+                    let (c, _) = D::closest_on_facet(pl, &v[..D::FACET_VERTS]);
+                    // Written always, counted when within range: no branch on a test whose
+                    // outcome is a coin toss near the mesh.
+                    out[w] = k;
+                    w += ((pl - c).norm() < range) as usize;
                 }
                 out.truncate(w);
             }
@@ -390,6 +387,78 @@ impl<D: Dim> Wall<D> {
                     .collect();
                 m.grid = Some(FacetGrid::build(&boxes, max_range, D::N));
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::D3;
+    use glam::DVec3;
+
+    /// The facets within `range` of `p`, by testing every facet.
+    fn brute(w: &Wall<D3>, p: DVec3, range: f64) -> Vec<u32> {
+        let WallShape::Mesh(m) = &w.shape else {
+            unreachable!()
+        };
+        (0..m.facets.len() as u32)
+            .filter(|&k| {
+                let v = m.facet_vertices(k as usize);
+                let (c, _) = D3::closest_on_facet(w.to_local(p), &v);
+                (w.to_local(p) - c).norm() < range
+            })
+            .collect()
+    }
+
+    /// A bumpy terrain of 30 × 30 quads, each cut into two triangles.
+    fn terrain() -> Wall<D3> {
+        let n = 30;
+        let mut vertices = vec![];
+        for y in 0..=n {
+            for x in 0..=n {
+                let (fx, fy) = (x as f64, y as f64);
+                vertices.push(DVec3::new(
+                    fx,
+                    fy,
+                    0.4 * (0.7 * fx).sin() * (0.5 * fy).cos(),
+                ));
+            }
+        }
+        let at = |x: u32, y: u32| y * (n + 1) + x;
+        let mut facets = vec![];
+        for y in 0..n {
+            for x in 0..n {
+                facets.push([at(x, y), at(x + 1, y), at(x + 1, y + 1)]);
+                facets.push([at(x, y), at(x + 1, y + 1), at(x, y + 1)]);
+            }
+        }
+        Wall::mesh("terrain", FacetMesh::new(vertices, facets).unwrap(), 0)
+    }
+
+    /// A ball's candidate facets on a mesh with a facet grid are exactly those within range
+    /// (no facet twice, none missed, in ascending order), for grids whose cells are small
+    /// beside the facets (each facet listed in many cells) and large, and query ranges
+    /// that span one facet or several.
+    #[test]
+    fn mesh_candidates_are_the_facets_within_range_once_each() {
+        let mut rng = crate::forces::testkit::Rng(12345);
+        let mut uniform = || rng.next();
+        for cell_range in [0.3, 1.0, 4.0] {
+            let mut w = terrain();
+            w.prepare(cell_range);
+            let mut out = vec![7u32];
+            let mut hits = 0;
+            for _ in 0..400 {
+                let p = DVec3::new(30.0 * uniform(), 30.0 * uniform(), 1.2 * uniform() - 0.6);
+                let range = cell_range * (0.2 + 0.8 * uniform());
+                out.truncate(1);
+                w.candidates(p, range, &mut out);
+                assert_eq!(out[0], 7, "the entries before the query stay");
+                assert_eq!(out[1..], brute(&w, p, range)[..], "at {p}, range {range}");
+                hits += out.len() - 1;
+            }
+            assert!(hits > 100, "the queries found facets ({hits})");
         }
     }
 }
