@@ -28,6 +28,11 @@ pub struct CollapseArgs {
     /// Add four side walls at x, y = ±HW [m] (the peers' `box` cases).
     #[arg(long, value_name = "HW")]
     pub side_walls: Option<f64>,
+    /// Add rolling resistance (`rrlinear`, k_r = k_s R̄²) with this coefficient μ_r: not the
+    /// peers' physics (they have none to compare with), but the contact law that scenarios
+    /// with rolling resistance run, timed on the same case.
+    #[arg(long, value_name = "MU_R")]
+    pub rolling_friction: Option<f64>,
 }
 
 pub fn run(case: &BenchCase) -> Result<()> {
@@ -69,8 +74,13 @@ fn collapse(a: &CollapseArgs) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;
+    let model = match a.rolling_friction {
+        None => collapse_model(),
+        Some(mu_r) if mu_r.is_finite() && mu_r > 0.0 => collapse_model().with_rolling(mu_r),
+        Some(mu_r) => bail!("--rolling-friction must be a positive coefficient, got {mu_r}"),
+    };
     let records = talus_io::balls::read_balls_3d(&a.input)?;
-    let mut w = World::<D3>::new(ContactTable::uniform(1, collapse_model()));
+    let mut w = World::<D3>::new(ContactTable::uniform(1, model));
     w.timestep = Timestep::Fixed(1.0e-5);
     w.skin = 0.002;
     w.gravity = DVec3::new(0.0, 0.0, -9.81);

@@ -83,6 +83,53 @@ fn collapse_prints_ns_per_ball_step_and_kinetic_energy_last() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The kinetic energy `talus bench collapse` prints after 200 steps of the moving column at
+/// one thread, with `extra` arguments.
+fn collapse_ke(f: &std::path::Path, extra: &[&str]) -> f64 {
+    let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["bench", "collapse", "--input", f.to_str().unwrap()])
+        .args(["--steps", "200", "--threads", "1"])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let line = out.lines().last().unwrap();
+    line.strip_prefix("kinetic_energy_j ")
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+/// `--rolling-friction` times the law with rolling resistance: the spinning balls on the
+/// floor feel it, so the run differs from the peers' physics; a coefficient that is not
+/// positive is refused, naming the flag.
+#[test]
+fn rolling_friction_runs_rolling_resistance_and_refuses_bad_coefficients() {
+    let dir = std::env::temp_dir().join(format!("talus-bench-roll-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("col.xyz");
+    write_column(&f, true);
+    let plain = collapse_ke(&f, &[]);
+    let rolling = collapse_ke(&f, &["--rolling-friction", "0.3"]);
+    assert!(plain > 0.0 && rolling > 0.0);
+    assert!(
+        ((rolling - plain) / plain).abs() > 1e-9,
+        "rolling resistance left the run as it was: {plain} {rolling}"
+    );
+    for bad in ["-0.1", "0", "nan"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+            .args(["bench", "collapse", "--input", f.to_str().unwrap()])
+            .args(["--steps", "10", &format!("--rolling-friction={bad}")])
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{bad} was accepted");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--rolling-friction"), "{bad}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A reader that stops early (`| head`) ends the program quietly: killed by SIGPIPE, as any
 /// Unix tool, or done before it noticed; never a panic. The pipe's reading end is closed
 /// right after the start, long before the first line (printed after the file is read and
