@@ -229,8 +229,16 @@ pub(crate) fn pair_pass<D: Dim>(
         walls: wall_pass.as_ref(),
         p,
     };
+    // The kernel serves rolling resistance too (its table holds it); the scalar law and the
+    // wall passes do not, so their table (`fast`) refuses it.
     #[cfg(target_arch = "x86_64")]
-    if let Some(t) = fast.as_ref() {
+    let rolling = if fast.is_none() && !general && !p.energy && bonds.is_empty() {
+        LinearTable::with_rolling(p.models)
+    } else {
+        None
+    };
+    #[cfg(target_arch = "x86_64")]
+    if let Some(t) = fast.as_ref().or(rolling.as_ref()) {
         if std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
             && simd::available()
         {

@@ -21,16 +21,27 @@ pub(crate) struct LinearLaw {
     pub(super) no_tension: bool,
     pub(super) slip_limited: bool,
     pub(super) activation: bool,
+    /// Rolling-resistance coefficient μ_r (`rrlinear`); above 0 only in a table made by
+    /// [`LinearTable::with_rolling`], which only the kernel reads.
+    pub(super) rolling: f64,
 }
 
 impl LinearLaw {
     /// The flattened law, or `None` when the model needs the composed law (Hertz,
     /// incremental normal force, rolling resistance).
     pub(crate) fn from_model(m: &ContactModel) -> Option<Self> {
+        if m.rolling_friction > 0.0 {
+            return None;
+        }
+        Self::with_rolling(m)
+    }
+
+    /// [`LinearLaw::from_model`] with rolling resistance allowed (for the kernel alone).
+    fn with_rolling(m: &ContactModel) -> Option<Self> {
         let NormalLaw::Linear(stiffness) = m.normal else {
             return None;
         };
-        if m.lin_mode != LinMode::Absolute || m.rolling_friction > 0.0 {
+        if m.lin_mode != LinMode::Absolute {
             return None;
         }
         Some(LinearLaw {
@@ -41,6 +52,7 @@ impl LinearLaw {
             no_tension: m.dashpot.normal_no_tension,
             slip_limited: m.dashpot.shear_slip_limited,
             activation: m.activation_correction,
+            rolling: m.rolling_friction,
         })
     }
 }
@@ -53,10 +65,16 @@ pub(crate) struct LinearTable {
 
 impl LinearTable {
     pub(crate) fn new(t: &ContactTable) -> Option<Self> {
-        let laws = t
-            .iter()
-            .map(LinearLaw::from_model)
-            .collect::<Option<Vec<_>>>()?;
+        Self::of(t, LinearLaw::from_model)
+    }
+    /// [`LinearTable::new`] with rolling resistance allowed: for the kernel alone (its table,
+    /// [`super::simd::SimdTable`]), as neither [`linear_force`] nor the wall passes have it.
+    pub(crate) fn with_rolling(t: &ContactTable) -> Option<Self> {
+        Self::of(t, LinearLaw::with_rolling)
+    }
+    /// Every pair's law by `law`, or `None` where one has none.
+    fn of(t: &ContactTable, law: fn(&ContactModel) -> Option<LinearLaw>) -> Option<Self> {
+        let laws = t.iter().map(law).collect::<Option<Vec<_>>>()?;
         Some(LinearTable {
             n: t.materials(),
             laws,

@@ -1,5 +1,7 @@
 //! The specialised linear law ([`super::linear`]) for spheres, four touching contacts per
-//! AVX2 instruction. A block's pair loop runs in three phases:
+//! AVX2 instruction, with or without rolling resistance (`rrlinear`, which the scalar
+//! specialised law lacks: with it, the lanes read and write the rolling moment in each
+//! pair's cold record, as the composed law does). A block's pair loop runs in three phases:
 //!
 //! 1. scalar, in pair order: the far-pair test (as in the scalar loop) and, for touching
 //!    pairs, the centre offset and indices written to a block-local staging list;
@@ -11,15 +13,16 @@
 //! The kernel performs, lane by lane, the scalar law's IEEE operations in the same order
 //! (AVX2 add, sub, mul, div, sqrt, min and max round exactly as their scalar forms, and no
 //! operation is fused), and the sums of phase 3 keep the scalar loop's order; so a run gives
-//! the same bits with or without it (unit test below, and the whole-run determinism test
-//! against the composed law). A twist larger than the small-angle series' range takes the
+//! the same bits with or without it (unit tests below, against the scalar law and, with
+//! rolling resistance, the composed law; and the whole-run determinism tests against the
+//! composed law). A twist larger than the small-angle series' range takes the
 //! scalar sine and cosine for its lane.
 
 use super::schedule::{Pass, Schedule};
 use super::{
     block_sums, block_walls, forget_far, share_j, watch_overlap, Kin, OverlapWatch, Views, Watches,
 };
-use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
+use crate::contact::law::{ContactExtra, ContactHistory, ACTIVE, BONDED, ROLL_SLIP, SLIDING};
 use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::force_block;
 use crate::detect::{PairForce, STATE_HIST};
@@ -41,8 +44,11 @@ pub(crate) fn available() -> bool {
 /// stiffness form, dashpot form and switches), per-pair numbers.
 pub(crate) struct SimdTable {
     n: usize,
-    /// Per pair: (kn or E*, ks or κ*, μ, normal and shear dashpot numbers).
-    params: Vec<[f64; 5]>,
+    /// Per pair: (kn or E*, ks or κ*, μ, normal and shear dashpot numbers, μ_r).
+    params: Vec<[f64; 6]>,
+    /// Rolling resistance (`rrlinear`) in every pair: the kernel keeps the rolling moment in
+    /// the pair's cold record, as the composed law does.
+    rolling: bool,
     deformability: bool,
     ratio: bool,
     no_tension: bool,
@@ -64,6 +70,7 @@ impl SimdTable {
                 l.slip_limited,
                 l.activation,
                 l.total_basis,
+                l.rolling > 0.0,
             )
         };
         if laws.iter().any(|l| shape(l) != shape(first)) {
@@ -81,7 +88,7 @@ impl SimdTable {
                     DashpotCoefficients::Ratio { normal, shear }
                     | DashpotCoefficients::Absolute { normal, shear } => (normal, shear),
                 };
-                [a, b, l.friction, c, d]
+                [a, b, l.friction, c, d, l.rolling]
             })
             .collect();
         Some(SimdTable {
@@ -93,6 +100,7 @@ impl SimdTable {
             slip_limited: first.slip_limited,
             activation: first.activation,
             total_basis: first.total_basis,
+            rolling: first.rolling > 0.0,
         })
     }
 }
@@ -300,7 +308,8 @@ unsafe fn one_block<const MAG: bool>(
         s.finish();
         // Phase 2: the law, four contacts at a time. The staged pair indices are this
         // block's, so their histories are read by this task alone.
-        bounded &= kernel::<MAG>(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
+        let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
+        bounded &= kernel::<MAG>(s, xr, kin, hist, extra, t, v.overlap_limit, dt);
         // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
         // pair order after the shares from earlier balls' pairs, as in the scalar
         // loop (which holds it in a register).
@@ -605,25 +614,20 @@ unsafe fn kinematics(kin: &[Kin<D3>], b: [usize; 4]) -> (V3, V3, V) {
 /// are not written by another task meanwhile.
 #[target_feature(enable = "avx2")]
 #[inline(never)]
+#[allow(clippy::too_many_arguments)]
 unsafe fn kernel<const MAG: bool>(
     s: &mut Stage,
     xr: &[(DVec3, f64)],
     kin: &[Kin<D3>],
     hist: *mut ContactHistory<D3>,
+    extra: *mut ContactExtra<D3>,
     t: &SimdTable,
     overlap_limit: f64,
     dt: f64,
 ) -> bool {
     let mut large = _mm256_setzero_pd();
     let uniform = if t.n == 1 {
-        let p = t.params[0];
-        Some([
-            splat(p[0]),
-            splat(p[1]),
-            splat(p[2]),
-            splat(p[3]),
-            splat(p[4]),
-        ])
+        Some(t.params[0].map(|x| splat(x)))
     } else {
         None
     };
@@ -642,7 +646,7 @@ unsafe fn kernel<const MAG: bool>(
         };
         large = _mm256_or_pd(
             large,
-            group::<MAG>(s, q, xr, kin, hist, t, &pv, overlap_limit, dt),
+            group::<MAG>(s, q, xr, kin, hist, extra, t, &pv, overlap_limit, dt),
         );
     }
     _mm256_movemask_pd(large) == 0
@@ -659,24 +663,30 @@ struct Contact4 {
     spin_n: V,
     fs0: V3,
     was_active: V,
+    /// With rolling resistance: the rolling moment held and the relative spin ω_j − ω_i.
+    mr0: V3,
+    dw: V3,
 }
 
 /// The specialised linear law (`linear_force`, operation for operation) of four contacts
 /// with the law numbers `pv`: the shear force held turned with the contact plane
-/// (`D3::follow_plane`), then the normal and shear forces. `radii` gives the radius of the
-/// contact area and the length of the deformability method (only asked for with it), `mass`
-/// the contact's mass for dashpots by ratio (likewise). Returns the force on the second
-/// body, the new shear force and the sliding lanes.
+/// (`D3::follow_plane`), then the normal and shear forces, and with the table's rolling
+/// resistance the rolling moment as the composed law forms it. `radii` gives the radius of
+/// the contact area and the length of the deformability method (only asked for with it),
+/// `mass` the contact's mass for dashpots by ratio (likewise). Returns the force on the
+/// second body, the new shear force, the sliding lanes, the rolling moment (zero without
+/// rolling resistance) and the lanes whose rolling spring slid.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn law4(
     t: &SimdTable,
-    pv: &[V; 5],
+    pv: &[V; 6],
     c: Contact4,
     vdt: V,
+    r12: (V, V),
     radii: impl FnOnce() -> (V, V),
     mass: impl FnOnce() -> V,
-) -> (V3, V3, V) {
+) -> (V3, V3, V, V3, V) {
     let Contact4 {
         n,
         gap,
@@ -684,14 +694,12 @@ unsafe fn law4(
         spin_n,
         fs0,
         was_active,
+        mr0,
+        dw,
     } = c;
     let zero = _mm256_setzero_pd();
     let one = splat(1.0);
     let half = splat(0.5);
-    let l2 = fs0.dot(fs0);
-    let vn0 = fs0.dot(n);
-    let grow = add(one, _mm256_div_pd(mul(mul(half, vn0), vn0), l2));
-    let p = fs0.sub(n.scale(vn0)).scale(grow);
     let twist = mul(spin_n, vdt);
     let a2 = mul(twist, twist);
     let mut cos = sub(one, mul(half, a2));
@@ -713,17 +721,25 @@ unsafe fn law4(
         cos = lanes(c);
         sin = lanes(sn);
     }
-    let turned = p.scale(cos).add(n.cross(p).scale(sin));
     let untwisted = _mm256_cmp_pd::<_CMP_EQ_OQ>(twist, zero);
-    let followed = turned.pick(p, untwisted);
-    let empty = _mm256_cmp_pd::<_CMP_EQ_OQ>(l2, zero);
-    let followed = followed.pick(fs0, empty);
     let vzero = V3 {
         x: zero,
         y: zero,
         z: zero,
     };
-    let fs_old = vzero.pick(followed, was_active);
+    // D3::follow_plane of a held vector v0: projected into the new plane, its length
+    // restored to first order, turned by the twist; kept as it is where it is zero.
+    let follow = |v0: V3| {
+        let l2 = v0.dot(v0);
+        let vn0 = v0.dot(n);
+        let grow = add(one, _mm256_div_pd(mul(mul(half, vn0), vn0), l2));
+        let p = v0.sub(n.scale(vn0)).scale(grow);
+        let turned = p.scale(cos).add(n.cross(p).scale(sin));
+        let followed = turned.pick(p, untwisted);
+        let empty = _mm256_cmp_pd::<_CMP_EQ_OQ>(l2, zero);
+        followed.pick(v0, empty)
+    };
+    let fs_old = vzero.pick(follow(fs0), was_active);
 
     // The law (linear_force), operation for operation.
     let param = |c: usize| pv[c];
@@ -784,7 +800,31 @@ unsafe fn law4(
         fds = fds.pick(vzero, sliding);
     }
     let f = n.scale(add(fn_el, fdn)).add(fs).add(fds);
-    (f, fs, sliding)
+    if !t.rolling {
+        return (f, fs, sliding, vzero, zero);
+    }
+    // Rolling resistance (rrlinear), as the composed law: the moment held turned with the
+    // plane (zero on a fresh contact), the bend increment on the spring k_r = k_s R̄², then
+    // the limit μ_r R̄ F_n; a lane with k_s = 0 has none.
+    let (r1, r2) = r12;
+    let mr_old = vzero.pick(follow(mr0), was_active);
+    let rbar = _mm256_div_pd(mul(r1, r2), add(r1, r2));
+    let kr = mul(mul(ks, rbar), rbar);
+    let bend = dw.sub(n.scale(dw.dot(n)));
+    let dth = bend.scale(mul(vdt, c));
+    let trial = mr_old.sub(dth.scale(kr));
+    let lim = mul(mul(param(5), rbar), fn_el);
+    let tn = _mm256_sqrt_pd(trial.dot(trial));
+    let slips = _mm256_cmp_pd::<_CMP_GT_OQ>(tn, lim);
+    let mr = trial.pick(trial.scale(_mm256_div_pd(lim, tn)), slips);
+    let springy = _mm256_cmp_pd::<_CMP_GT_OQ>(ks, zero);
+    (
+        f,
+        fs,
+        sliding,
+        vzero.pick(mr, springy),
+        _mm256_and_pd(slips, springy),
+    )
 }
 
 /// The histories of four contacts: the shear forces held, the flags, and the lanes that
@@ -817,14 +857,18 @@ unsafe fn held4(h: [*mut ContactHistory<D3>; 4]) -> (V3, [u8; 4], V) {
 /// numbers again.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn store4(h: [*mut ContactHistory<D3>; 4], fs: V3, sliding: V, old_flags: [u8; 4]) {
+unsafe fn store4(
+    h: [*mut ContactHistory<D3>; 4],
+    fs: V3,
+    sliding: V,
+    roll_slip: V,
+    old_flags: [u8; 4],
+) {
     let kept = |l: usize| (ACTIVE | (old_flags[l] & BONDED)) as i64;
+    let bit = |m: V, b: u8| _mm256_and_si256(_mm256_castpd_si256(m), _mm256_set1_epi64x(b as i64));
     let flags = _mm256_or_si256(
         _mm256_setr_epi64x(kept(0), kept(1), kept(2), kept(3)),
-        _mm256_and_si256(
-            _mm256_castpd_si256(sliding),
-            _mm256_set1_epi64x(SLIDING as i64),
-        ),
+        _mm256_or_si256(bit(sliding, SLIDING), bit(roll_slip, ROLL_SLIP)),
     );
     let rows = transpose(fs.x, fs.y, fs.z, _mm256_castsi256_pd(flags));
     for l in 0..4 {
@@ -844,8 +888,9 @@ unsafe fn group<const MAG: bool>(
     xr: &[(DVec3, f64)],
     kin: &[Kin<D3>],
     hist: *mut ContactHistory<D3>,
+    extra: *mut ContactExtra<D3>,
     t: &SimdTable,
-    pv: &[V; 5],
+    pv: &[V; 6],
     overlap_limit: f64,
     dt: f64,
 ) -> V {
@@ -887,7 +932,24 @@ unsafe fn group<const MAG: bool>(
 
     // History: the shear force turned with the contact plane (D3::follow_plane).
     let (fs0, old_flags, was_active) = held4(std::array::from_fn(|l| hist.add(bk[l])));
-    let (f, fs, sliding) = law4(
+    let vzero = V3 {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
+    // With rolling resistance, the rolling moments held in the cold records.
+    let x = |l: usize| extra.add(bk[l]);
+    let mr0 = if t.rolling {
+        let m: [DVec3; 4] = std::array::from_fn(|l| (*x(l)).mr);
+        V3 {
+            x: lanes(m.map(|v| v.x)),
+            y: lanes(m.map(|v| v.y)),
+            z: lanes(m.map(|v| v.z)),
+        }
+    } else {
+        vzero
+    };
+    let (f, fs, sliding, mr, roll_slip) = law4(
         t,
         pv,
         Contact4 {
@@ -897,18 +959,34 @@ unsafe fn group<const MAG: bool>(
             spin_n,
             fs0,
             was_active,
+            mr0,
+            dw: wj.sub(wi),
         },
         vdt,
+        (ri, rj),
         || (_mm256_min_pd(ri, rj), add(ri, rj)),
         || _mm256_div_pd(mul(mi, mj), add(mi, mj)),
     );
-    let vzero = V3 {
-        x: zero,
-        y: zero,
-        z: zero,
-    };
-    let ti = ai.cross(f.neg()).sub(vzero);
-    let tj = aj.cross(f).add(vzero);
+    // The pair loop's torques: the lever arms' and the rolling moment (−m on i, +m on j).
+    let ti = ai.cross(f.neg()).sub(mr);
+    let tj = aj.cross(f).add(mr);
+    if t.rolling {
+        // The new moments into the cold records; a fresh contact's other cold numbers are
+        // reset there too, as the composed law does.
+        let (mut mx, mut my, mut mz, mut act) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        _mm256_storeu_pd(mx.as_mut_ptr(), mr.x);
+        _mm256_storeu_pd(my.as_mut_ptr(), mr.y);
+        _mm256_storeu_pd(mz.as_mut_ptr(), mr.z);
+        _mm256_storeu_pd(act.as_mut_ptr(), was_active);
+        for l in 0..4 {
+            let r = &mut *x(l);
+            if act[l].to_bits() == 0 {
+                r.fn_el = 0.0;
+                r.fd = DVec3::ZERO;
+            }
+            r.mr = DVec3::new(mx[l], my[l], mz[l]);
+        }
+    }
 
     f.store(s, C_F, q);
     ti.store(s, C_TI, q);
@@ -932,12 +1010,19 @@ unsafe fn group<const MAG: bool>(
         std::array::from_fn(|l| hist.add(bk[l])),
         fs,
         sliding,
+        roll_slip,
         old_flags,
     );
     // |fx| + |fy| + |fz|: a NaN or an infinity carries over. (The torques are the force
-    // times lever arms no longer than the distance of the centres, so bounded with it.)
+    // times lever arms no longer than the distance of the centres, so bounded with it, and
+    // the rolling moment, which the sum takes in too.)
     let a = |x: V| _mm256_andnot_pd(splat(-0.0), x);
     let size = add(add(a(f.x), a(f.y)), a(f.z));
+    let size = if t.rolling {
+        add(size, add(add(a(mr.x), a(mr.y)), a(mr.z)))
+    } else {
+        size
+    };
     _mm256_cmp_pd::<_CMP_NLE_UQ>(size, splat(super::BOUND))
 }
 
@@ -984,6 +1069,81 @@ mod tests {
         v
     }
 
+    /// The scalar pair loop's geometry of pair (i, j): radii, unit normal, gap, lever arms.
+    fn geometry(xr: &[(DVec3, f64)], i: usize, j: usize) -> (f64, f64, DVec3, f64, DVec3, DVec3) {
+        let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
+        let d = pj - pi;
+        let dist = d.norm2().sqrt();
+        let n = d * (1.0 / dist);
+        let gap = dist - (ri + rj);
+        (
+            ri,
+            rj,
+            n,
+            gap,
+            n * (ri + 0.5 * gap),
+            n * (-(rj + 0.5 * gap)),
+        )
+    }
+
+    /// Balls' records, centres and radii, histories, and the staged contacts.
+    type RandomContacts = (
+        Vec<Kin<D3>>,
+        Vec<(DVec3, f64)>,
+        Vec<ContactHistory<D3>>,
+        Stage,
+    );
+
+    /// `ncontacts` random contacts, each between two balls of its own: fresh and active,
+    /// sticking and sliding histories, spins that give twists inside and outside the
+    /// small-angle range, every material pair; staged in order.
+    fn random_contacts(r: &mut Rng, ncontacts: usize) -> RandomContacts {
+        // Two balls of their own per contact, placed to give the contact's offset.
+        let nballs = 2 * ncontacts;
+        let kin: Vec<Kin<D3>> = (0..nballs)
+            .map(|b| Kin {
+                vel: r.vec() * 0.5,
+                // Spins up to ±400 rad/s: twists beyond 1e-3 rad at Δt = 1e-5 s.
+                spin: r.vec() * if b % 3 == 0 { 400.0 } else { 20.0 },
+                mass: 1e-3 * (1.0 + r.next()),
+                // Every material pair: (0, 0), (0, 1), (1, 0), (1, 1) by turns.
+                material: if b % 2 == 0 {
+                    (b / 2 % 2) as u32
+                } else {
+                    (b / 4 % 2) as u32
+                },
+                _pad: 0,
+            })
+            .collect();
+        let mut xr = vec![(DVec3::ZERO, 0.0); nballs];
+        let mut hist = Vec::new();
+        let mut s = Stage::default();
+        s.reset(ncontacts);
+        for k in 0..ncontacts {
+            let (i, j) = (2 * k, 2 * k + 1);
+            let (ri, rj) = (0.004 + 0.002 * r.next(), 0.004 + 0.002 * r.next());
+            let dir = r.vec();
+            let n = dir / dir.length();
+            let d = n * ((ri + rj) * (1.0 - 0.02 * r.next()));
+            let pi = r.vec() * 0.3;
+            xr[i] = (pi, ri);
+            xr[j] = (pi + d, rj);
+            let (fs, flags) = match k % 4 {
+                0 => (DVec3::ZERO, 0),
+                1 => (DVec3::ZERO, ACTIVE),
+                _ => (
+                    r.vec() * (50.0 * r.next()),
+                    ACTIVE | ((k % 3 == 0) as u8 * SLIDING),
+                ),
+            };
+            hist.push(ContactHistory::<D3> { fs, flags });
+            s.put(s.len, k, i, j);
+            s.len += 1;
+        }
+        s.finish();
+        (kin, xr, hist, s)
+    }
+
     /// The kernel gives the scalar specialised law's bits over random contacts: fresh and
     /// active, sticking and sliding, approaching and separating, twists inside and outside
     /// the small-angle range, two materials, every dashpot form and both stiffness forms.
@@ -997,63 +1157,25 @@ mod tests {
         for table in tables() {
             let lt = LinearTable::new(&table).unwrap();
             let t = SimdTable::new(&lt).expect("one shape");
-            // Two balls of their own per contact, placed to give the contact's offset.
-            let ncontacts = 203;
-            let nballs = 2 * ncontacts;
-            let kin: Vec<Kin<D3>> = (0..nballs)
-                .map(|b| Kin {
-                    vel: r.vec() * 0.5,
-                    // Spins up to ±400 rad/s: twists beyond 1e-3 rad at Δt = 1e-5 s.
-                    spin: r.vec() * if b % 3 == 0 { 400.0 } else { 20.0 },
-                    mass: 1e-3 * (1.0 + r.next()),
-                    // Every material pair: (0, 0), (0, 1), (1, 0), (1, 1) by turns.
-                    material: if b % 2 == 0 {
-                        (b / 2 % 2) as u32
-                    } else {
-                        (b / 4 % 2) as u32
-                    },
-                    _pad: 0,
-                })
-                .collect();
-            let mut xr = vec![(DVec3::ZERO, 0.0); nballs];
-            let mut hist = Vec::new();
-            let mut s = Stage::default();
-            s.reset(ncontacts);
-            for k in 0..ncontacts {
-                let (i, j) = (2 * k, 2 * k + 1);
-                let (ri, rj) = (0.004 + 0.002 * r.next(), 0.004 + 0.002 * r.next());
-                let dir = r.vec();
-                let n = dir / dir.length();
-                let d = n * ((ri + rj) * (1.0 - 0.02 * r.next()));
-                let pi = r.vec() * 0.3;
-                xr[i] = (pi, ri);
-                xr[j] = (pi + d, rj);
-                let (fs, flags) = match k % 4 {
-                    0 => (DVec3::ZERO, 0),
-                    1 => (DVec3::ZERO, ACTIVE),
-                    _ => (
-                        r.vec() * (50.0 * r.next()),
-                        ACTIVE | ((k % 3 == 0) as u8 * SLIDING),
-                    ),
-                };
-                hist.push(ContactHistory::<D3> { fs, flags });
-                s.put(s.len, k, i, j);
-                s.len += 1;
-            }
-            s.finish();
+            let (kin, xr, mut hist, mut s) = random_contacts(&mut r, 203);
             let before = hist.clone();
-            unsafe { kernel::<true>(&mut s, &xr, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
+            unsafe {
+                kernel::<true>(
+                    &mut s,
+                    &xr,
+                    &kin,
+                    hist.as_mut_ptr(),
+                    std::ptr::null_mut(),
+                    &t,
+                    0.01,
+                    1e-5,
+                )
+            };
             let (mut big_twist, mut slid, mut watched) = (0, 0, 0);
             for q in 0..s.len {
                 let (k, i, j) = s.kij(q);
                 let (a, b) = (&kin[i], &kin[j]);
-                let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
-                let d = pj - pi;
-                let dist = d.norm2().sqrt();
-                let n = d * (1.0 / dist);
-                let gap = dist - (ri + rj);
-                let ai = n * (ri + 0.5 * gap);
-                let aj = n * (-(rj + 0.5 * gap));
+                let (ri, rj, n, gap, ai, aj) = geometry(&xr, i, j);
                 let vc = (b.vel + b.spin.cross(aj)) - (a.vel + a.spin.cross(ai));
                 let spin_n = 0.5 * (a.spin + b.spin).dot(n);
                 let l = lt.get(a.material as u16, b.material as u16);
@@ -1078,6 +1200,88 @@ mod tests {
             }
             // The cases must all occur, or the comparison proves less than it claims.
             assert!(big_twist > 5 && slid > 5 && watched > 5 && watched < s.len);
+        }
+    }
+
+    /// With rolling resistance the kernel gives the composed law's bits (`evaluate`):
+    /// force, both torques, shear force, flags (rolling slip included) and the rolling moment
+    /// in the cold record, over the random contacts of [`random_contacts`] with moments held
+    /// large and small, for every table of [`tables`].
+    #[test]
+    fn kernel_with_rolling_resistance_is_bit_identical_to_composed_law() {
+        use crate::contact::law::{evaluate, PairState, ROLL_SLIP};
+        if !available() {
+            eprintln!("no AVX2 on this processor: the kernel is not used here, nothing to test");
+            return;
+        }
+        let mut r = Rng(23);
+        for table in tables() {
+            let mut rt = table.clone();
+            for (a, b) in [(0, 0), (0, 1), (1, 1)] {
+                rt.set(
+                    a,
+                    b,
+                    table.get(a, b).with_rolling(0.03 + 0.02 * (a + b) as f64),
+                );
+            }
+            assert!(
+                LinearTable::new(&rt).is_none(),
+                "the scalar law has no rolling"
+            );
+            let lt = LinearTable::with_rolling(&rt).unwrap();
+            let t = SimdTable::new(&lt).expect("one shape");
+            assert!(t.rolling);
+            let (kin, xr, mut hist, mut s) = random_contacts(&mut r, 203);
+            let mut extra: Vec<ContactExtra<D3>> = (0..hist.len())
+                .map(|k| ContactExtra {
+                    mr: r.vec() * [0.0, 1e-3, 0.1][k % 3],
+                    fn_el: 1.0,
+                    fd: r.vec(),
+                    ..Default::default()
+                })
+                .collect();
+            let (before, extra_before) = (hist.clone(), extra.clone());
+            unsafe {
+                let (h, x) = (hist.as_mut_ptr(), extra.as_mut_ptr());
+                kernel::<true>(&mut s, &xr, &kin, h, x, &t, 0.01, 1e-5)
+            };
+            let (mut rolled, mut slipped) = (0, 0);
+            for q in 0..s.len {
+                let (k, i, j) = s.kij(q);
+                let (a, b) = (&kin[i], &kin[j]);
+                let (ri, rj, n, gap, ai, aj) = geometry(&xr, i, j);
+                let ps = PairState::<D3> {
+                    n,
+                    gap,
+                    r1: ri,
+                    r2: rj,
+                    mass: a.mass * b.mass / (a.mass + b.mass),
+                    vc: (b.vel + b.spin.cross(aj)) - (a.vel + a.spin.cross(ai)),
+                    dw: b.spin - a.spin,
+                    spin_n: 0.5 * (a.spin + b.spin).dot(n),
+                };
+                let m = rt.get(a.material as u16, b.material as u16);
+                let (mut h, mut x) = (before[k], extra_before[k]);
+                let out = evaluate(m, &ps, &mut h, &mut x, 1e-5, false);
+                rolled += (out.m != DVec3::ZERO) as usize;
+                slipped += (h.flags & ROLL_SLIP != 0) as usize;
+                let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                let ti = ai.cross(-out.f) - out.m;
+                let tj = aj.cross(out.f) + out.m;
+                assert_eq!(bits(s.vec3(C_F, q)), bits(out.f), "force, contact {k}");
+                assert_eq!(bits(s.vec3(C_TI, q)), bits(ti), "torque on i, contact {k}");
+                assert_eq!(bits(s.vec3(C_TJ, q)), bits(tj), "torque on j, contact {k}");
+                assert_eq!(bits(hist[k].fs), bits(h.fs), "shear force, contact {k}");
+                assert_eq!(hist[k].flags, h.flags, "flags, contact {k}");
+                assert_eq!(bits(extra[k].mr), bits(x.mr), "rolling moment, contact {k}");
+                assert_eq!(extra[k].fn_el.to_bits(), x.fn_el.to_bits(), "fn_el, {k}");
+                assert_eq!(bits(extra[k].fd), bits(x.fd), "dashpot force kept, {k}");
+            }
+            // Both regimes must occur, or the comparison proves less than it claims.
+            assert!(
+                rolled > 100 && slipped > 5 && slipped < rolled,
+                "{rolled} {slipped}"
+            );
         }
     }
 

@@ -215,6 +215,56 @@ fn specialised_linear_law_and_threads_are_bit_identical() {
     }
 }
 
+/// Rolling resistance in the kernel (`rrlinear`, the moment in the pair's cold record) gives
+/// the composed law's bits: the state, every pair's flags (rolling slip included) and
+/// rolling moment, with 1 and 2 threads. The column settles through many rolling contacts,
+/// some of which slip.
+#[test]
+fn rolling_resistance_in_the_kernel_gives_the_composed_laws_bits() {
+    let run = |threads: usize, composed: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = column_of(2600);
+            let model = ContactModel::linear(2.0e5, 1.0e5, 0.5)
+                .with_dashpot(Dashpot::pfc(0.3, 0.1, 0))
+                .with_rolling(0.05);
+            w.models = ContactTable::uniform(1, model);
+            w.composed_law_only = composed;
+            w.cycle(1500).unwrap();
+            let c = w.ball_contacts();
+            let flags: Vec<u8> = c.hist.iter().map(|h| h.flags).collect();
+            let moments: Vec<[u64; 3]> = (0..c.len())
+                .map(|k| c.extra_at(k).mr.to_array().map(f64::to_bits))
+                .collect();
+            (w.state_hash(), flags, moments)
+        })
+    };
+    let a = run(1, false);
+    let slipping = (a.1.iter())
+        .filter(|f| **f & talus_core::contact::law::ROLL_SLIP != 0)
+        .count();
+    let turning = a.2.iter().filter(|m| m.iter().any(|&x| x != 0)).count();
+    assert!(
+        slipping > 5 && turning > 200,
+        "the column must roll, and some contacts slip in rolling: {slipping} slipping, {turning} with a moment"
+    );
+    let c = run(1, true);
+    assert!(a.0 == c.0, "kernel and composed law: states differ");
+    assert!(a.1 == c.1, "kernel and composed law: flags differ");
+    assert!(
+        a.2 == c.2,
+        "kernel and composed law: rolling moments differ"
+    );
+    let b = run(2, false);
+    assert!(
+        a == b,
+        "kernel with rolling resistance: 1 and 2 threads differ"
+    );
+}
+
 /// The bits of everything a cycle leaves in the ball arrays, the counters and the ledger.
 fn full_state(w: &World<D3>) -> Vec<u64> {
     let b = &w.balls;

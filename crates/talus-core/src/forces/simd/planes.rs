@@ -194,7 +194,7 @@ unsafe fn group(
         t.params[if t.n == 1 { 0 } else { mats.0 * t.n + mats.1 }]
     };
     let (l0, l1, l2, l3) = (law(0), law(1), law(2), law(3));
-    let mut pv = [zero; 5];
+    let mut pv = [zero; 6];
     for (k, p) in pv.iter_mut().enumerate() {
         *p = lanes([l0[k], l1[k], l2[k], l3[k]]);
     }
@@ -222,6 +222,13 @@ unsafe fn group(
     let spin_n = mul(half, w.add(spin).dot(n));
     let hist = |l: usize| std::ptr::addr_of_mut!((*ent(l)).hist);
     let (fs0, old_flags, was_active) = held4(std::array::from_fn(hist));
+    // (The wall passes' table has no rolling resistance: see `LinearTable::with_rolling`.)
+    debug_assert!(!t.rolling);
+    let none = V3 {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
     let contact = Contact4 {
         n,
         gap,
@@ -229,9 +236,11 @@ unsafe fn group(
         spin_n,
         fs0,
         was_active,
+        mr0: none,
+        dw: none,
     };
     // The second body is the wall: (r1, r1) for the deformability method, the ball's mass.
-    let (f, fs, sliding) = law4(t, &pv, contact, vdt, || (r, r), || m);
+    let (f, fs, sliding, _, roll_slip) = law4(t, &pv, contact, vdt, (r, r), || (r, r), || m);
     let moment = a.cross(f.neg());
     let out = &mut s.out[g];
     for (c, x) in [f.x, f.y, f.z, moment.x, moment.y, moment.z]
@@ -240,7 +249,7 @@ unsafe fn group(
     {
         _mm256_storeu_pd(out[c].as_mut_ptr(), x);
     }
-    store4(std::array::from_fn(hist), fs, sliding, old_flags);
+    store4(std::array::from_fn(hist), fs, sliding, roll_slip, old_flags);
 }
 
 /// Four rows of four turned into columns.
