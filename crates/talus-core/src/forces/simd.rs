@@ -309,7 +309,11 @@ unsafe fn one_block<const MAG: bool>(
         // Phase 2: the law, four contacts at a time. The staged pair indices are this
         // block's, so their histories are read by this task alone.
         let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
-        bounded &= kernel::<MAG>(s, xr, kin, hist, extra, t, v.overlap_limit, dt);
+        bounded &= if t.rolling {
+            kernel::<MAG, true>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
+        } else {
+            kernel::<MAG, false>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
+        };
         // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
         // pair order after the shares from earlier balls' pairs, as in the scalar
         // loop (which holds it in a register).
@@ -615,7 +619,7 @@ unsafe fn kinematics(kin: &[Kin<D3>], b: [usize; 4]) -> (V3, V3, V) {
 #[target_feature(enable = "avx2")]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn kernel<const MAG: bool>(
+unsafe fn kernel<const MAG: bool, const ROLL: bool>(
     s: &mut Stage,
     xr: &[(DVec3, f64)],
     kin: &[Kin<D3>],
@@ -646,7 +650,7 @@ unsafe fn kernel<const MAG: bool>(
         };
         large = _mm256_or_pd(
             large,
-            group::<MAG>(s, q, xr, kin, hist, extra, t, &pv, overlap_limit, dt),
+            group::<MAG, ROLL>(s, q, xr, kin, hist, extra, t, &pv, overlap_limit, dt),
         );
     }
     _mm256_movemask_pd(large) == 0
@@ -678,7 +682,7 @@ struct Contact4 {
 /// rolling resistance) and the lanes whose rolling spring slid.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn law4(
+unsafe fn law4<const ROLL: bool>(
     t: &SimdTable,
     pv: &[V; 6],
     c: Contact4,
@@ -800,7 +804,7 @@ unsafe fn law4(
         fds = fds.pick(vzero, sliding);
     }
     let f = n.scale(add(fn_el, fdn)).add(fs).add(fds);
-    if !t.rolling {
+    if !ROLL {
         return (f, fs, sliding, vzero, zero);
     }
     // Rolling resistance (rrlinear), as the composed law: the moment held turned with the
@@ -882,7 +886,7 @@ unsafe fn store4(
 #[inline]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn group<const MAG: bool>(
+unsafe fn group<const MAG: bool, const ROLL: bool>(
     s: &mut Stage,
     q: usize,
     xr: &[(DVec3, f64)],
@@ -939,7 +943,7 @@ unsafe fn group<const MAG: bool>(
     };
     // With rolling resistance, the rolling moments held in the cold records.
     let x = |l: usize| extra.add(bk[l]);
-    let mr0 = if t.rolling {
+    let mr0 = if ROLL {
         let m: [DVec3; 4] = std::array::from_fn(|l| (*x(l)).mr);
         V3 {
             x: lanes(m.map(|v| v.x)),
@@ -949,7 +953,7 @@ unsafe fn group<const MAG: bool>(
     } else {
         vzero
     };
-    let (f, fs, sliding, mr, roll_slip) = law4(
+    let (f, fs, sliding, mr, roll_slip) = law4::<ROLL>(
         t,
         pv,
         Contact4 {
@@ -970,7 +974,7 @@ unsafe fn group<const MAG: bool>(
     // The pair loop's torques: the lever arms' and the rolling moment (−m on i, +m on j).
     let ti = ai.cross(f.neg()).sub(mr);
     let tj = aj.cross(f).add(mr);
-    if t.rolling {
+    if ROLL {
         // The new moments into the cold records; a fresh contact's other cold numbers are
         // reset there too, as the composed law does.
         let (mut mx, mut my, mut mz, mut act) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
@@ -1018,7 +1022,7 @@ unsafe fn group<const MAG: bool>(
     // the rolling moment, which the sum takes in too.)
     let a = |x: V| _mm256_andnot_pd(splat(-0.0), x);
     let size = add(add(a(f.x), a(f.y)), a(f.z));
-    let size = if t.rolling {
+    let size = if ROLL {
         add(size, add(add(a(mr.x), a(mr.y)), a(mr.z)))
     } else {
         size
@@ -1160,7 +1164,7 @@ mod tests {
             let (kin, xr, mut hist, mut s) = random_contacts(&mut r, 203);
             let before = hist.clone();
             unsafe {
-                kernel::<true>(
+                kernel::<true, false>(
                     &mut s,
                     &xr,
                     &kin,
@@ -1243,7 +1247,7 @@ mod tests {
             let (before, extra_before) = (hist.clone(), extra.clone());
             unsafe {
                 let (h, x) = (hist.as_mut_ptr(), extra.as_mut_ptr());
-                kernel::<true>(&mut s, &xr, &kin, h, x, &t, 0.01, 1e-5)
+                kernel::<true, true>(&mut s, &xr, &kin, h, x, &t, 0.01, 1e-5)
             };
             let (mut rolled, mut slipped) = (0, 0);
             for q in 0..s.len {

@@ -240,7 +240,8 @@ unsafe fn group(
         dw: none,
     };
     // The second body is the wall: (r1, r1) for the deformability method, the ball's mass.
-    let (f, fs, sliding, _, roll_slip) = law4(t, &pv, contact, vdt, (r, r), || (r, r), || m);
+    let (f, fs, sliding, _, roll_slip) =
+        law4::<false>(t, &pv, contact, vdt, (r, r), || (r, r), || m);
     let moment = a.cross(f.neg());
     let out = &mut s.out[g];
     for (c, x) in [f.x, f.y, f.z, moment.x, moment.y, moment.z]
