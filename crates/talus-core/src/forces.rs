@@ -232,7 +232,13 @@ pub(crate) fn pair_pass<D: Dim>(
     // The kernel serves rolling resistance too (its table holds it); the scalar law and the
     // wall passes do not, so their table (`fast`) refuses it.
     #[cfg(target_arch = "x86_64")]
-    let rolling = if fast.is_none() && !general && !p.energy && bonds.is_empty() {
+    let rolling = if fast.is_none()
+        && !general
+        && !p.energy
+        && bonds.is_empty()
+        && std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
+        && simd::available()
+    {
         LinearTable::with_rolling(p.models)
     } else {
         None
