@@ -5,7 +5,7 @@
 //! same pairs, in the same order, as the scalar loop.
 
 use super::grid::BallGrid;
-use crate::lanes::{transpose, SQUEEZE};
+use crate::lanes::{transpose_rows, SQUEEZE};
 use std::arch::x86_64::*;
 
 /// Whether this processor runs the four-lane test.
@@ -64,9 +64,10 @@ unsafe fn test_run<const DIM: usize>(
     let mut m = 0;
     for g in 0..groups {
         let t = t0 + 4 * g;
-        let r = |l: usize| _mm256_loadu_pd(rows.as_ptr().add(t + l) as *const f64);
         // Rows (x, y, z, r) of four balls turned into columns.
-        let [xt, yt, zt, rt] = transpose(r(0), r(1), r(2), r(3));
+        let [xt, yt, zt, rt] = transpose_rows(std::array::from_fn(|l| {
+            rows.as_ptr().add(t + l) as *const f64
+        }));
         // As `within_reach`: r = (r_a + r_b) + skin, d² summed x, y (, z) left to right.
         let (dx, dy) = (_mm256_sub_pd(xt, xs), _mm256_sub_pd(yt, ys));
         let mut d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));

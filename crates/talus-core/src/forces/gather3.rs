@@ -50,14 +50,16 @@ const _: () = assert!(
         && std::mem::size_of::<crate::detect::PairForce<D3>>() == 48
 );
 
-/// The second 3-vector of a pair of them (`p` points to the first), by a plain load of the
-/// 32 bytes that end with it.
+/// The second 3-vector of a pair of them (`p` points to the first), from its own 24 bytes:
+/// a 16-byte and an 8-byte load joined in the register. (A 32-byte load would reach past
+/// the pair, and one that ends with it needs a move across the register's halves, which
+/// costs 8 micro-operations on AMD Zen 1.)
 #[inline(always)]
 unsafe fn load3_second(p: *const [DVec3; 2]) -> V {
-    let t = _mm256_loadu_pd((p as *const f64).add(2));
-    _mm256_blend_pd::<0b1000>(
-        _mm256_permute4x64_pd::<0b00_11_10_01>(t),
-        _mm256_setzero_pd(),
+    let p = (p as *const f64).add(3);
+    _mm256_insertf128_pd::<1>(
+        _mm256_castpd128_pd256(_mm_loadu_pd(p)),
+        _mm_load_sd(p.add(2)),
     )
 }
 
@@ -178,16 +180,12 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         let room = o + 1 < len;
         // SAFETY (all accesses through the views): index b belongs to this task.
         // As the scalar loop: with `COMMIT`, the ball arrays take the drift the copies hold.
-        let (x, v, w, r, mb, rest) = if COMMIT {
+        let (x, v, w, r, mb) = if COMMIT {
             let xr = _mm256_loadu_pd(g.xr.get(b) as *const _ as *const f64);
             let kp = g.kin.get(b) as *const Kin<D3> as *const f64;
-            let (k0, k1) = (_mm256_load_pd(kp), _mm256_load_pd(kp.add(4)));
-            // k0 = (vx, vy, vz, wx), k1 = (wy, wz, mass, material word).
-            let v = _mm256_blend_pd::<0b1000>(k0, _mm256_setzero_pd());
-            let w = _mm256_blend_pd::<0b1000>(
-                _mm256_permute4x64_pd::<0b11_01_00_11>(_mm256_blend_pd::<0b1000>(k1, k0)),
-                _mm256_setzero_pd(),
-            );
+            // The record: (vx, vy, vz), then (wx, wy, wz), then mass and material word.
+            let v = _mm256_blend_pd::<0b1000>(_mm256_load_pd(kp), _mm256_setzero_pd());
+            let w = _mm256_blend_pd::<0b1000>(_mm256_loadu_pd(kp.add(3)), _mm256_setzero_pd());
             if !(DRIFT && g.defer) {
                 store3(g.pos.get(b), xr);
             }
@@ -197,13 +195,12 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
             let x = _mm256_blend_pd::<0b1000>(xr, _mm256_setzero_pd());
             let r = g.xr.get(b).1;
-            (x, v, w, r, g.kin.get(b).mass, k1)
+            (x, v, w, r, g.kin.get(b).mass)
         } else {
             let x = load3_in(g.pos.get(b), room);
             let v = load3_in(g.vel.get(b), room);
             let w = load3_in(g.spin.get(b), room);
-            let rest = _mm256_setr_pd(0.0, 0.0, ba.mass[o], f64::from_bits(ba.material[o] as u64));
-            (x, v, w, ba.radius[o], ba.mass[o], rest)
+            (x, v, w, ba.radius[o], ba.mass[o])
         };
         let mut f = load3_in(g.force.get(b), room);
         let mut m = load3_in(g.moment.get(b), room);
@@ -298,12 +295,16 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             let xn = _mm256_add_pd(x, _mm256_mul_pd(vh, dt));
             let xr = _mm256_blend_pd::<0b1000>(xn, _mm256_set1_pd(r));
             _mm256_storeu_pd(g.xr.get(b) as *mut _ as *mut f64, xr);
-            // The record: (vh, wh.x), then (wh.y, wh.z, mass, material word).
-            let k0 = _mm256_blend_pd::<0b1000>(vh, _mm256_permute4x64_pd::<0>(wh));
-            let k1 = _mm256_blend_pd::<0b1100>(_mm256_permute4x64_pd::<0b11_11_10_01>(wh), rest);
+            // The record: vh, then wh and the mass, by two stores of 32 bytes that share a
+            // lane (the second writes wh.x over the first's fourth lane), with no move
+            // across the halves of a register; then the material word where the record
+            // did not hold it already (with `COMMIT` it was read from there).
             let kp = g.kin.get(b) as *mut Kin<D3> as *mut f64;
-            _mm256_store_pd(kp, k0);
-            _mm256_store_pd(kp.add(4), k1);
+            _mm256_store_pd(kp, vh);
+            _mm256_storeu_pd(kp.add(3), _mm256_blend_pd::<0b1000>(wh, _mm256_set1_pd(mb)));
+            if !COMMIT {
+                *kp.add(7) = f64::from_bits(ba.material[o] as u64);
+            }
             // The displacement where it is measured, else the speed that extends its bound.
             if have_ref {
                 let d2 = norm2(_mm256_sub_pd(xn, load3_in(&ba.refp[o], room)));

@@ -26,7 +26,7 @@ use crate::contact::law::{ContactExtra, ContactHistory, ACTIVE, BONDED, ROLL_SLI
 use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::force_block;
 use crate::detect::{PairForce, STATE_HIST};
-use crate::lanes::{transpose, SQUEEZE};
+use crate::lanes::{store_rows, transpose_rows, SQUEEZE};
 use crate::math::{Vector, D3};
 use glam::DVec3;
 use std::arch::x86_64::*;
@@ -447,8 +447,9 @@ unsafe fn centres(xr: &[(DVec3, f64)], b: [u32; 4]) -> [V; 4] {
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn centres_unchecked(xr: &[(DVec3, f64)], b: [u32; 4]) -> [V; 4] {
-    let row = |l: usize| _mm256_loadu_pd(xr.as_ptr().add(b[l] as usize) as *const f64);
-    transpose(row(0), row(1), row(2), row(3))
+    transpose_rows(std::array::from_fn(|l| {
+        xr.as_ptr().add(b[l] as usize) as *const f64
+    }))
 }
 
 type V = __m256d;
@@ -584,18 +585,8 @@ impl V3 {
 unsafe fn kinematics(kin: &[Kin<D3>], b: [usize; 4]) -> (V3, V3, V) {
     let p = |l: usize| kin.as_ptr().add(b[l]) as *const f64;
     // A record is vel (3), spin (3), mass, material word: rows of 4 at offsets 0 and 4.
-    let [vx, vy, vz, wx] = transpose(
-        _mm256_loadu_pd(p(0)),
-        _mm256_loadu_pd(p(1)),
-        _mm256_loadu_pd(p(2)),
-        _mm256_loadu_pd(p(3)),
-    );
-    let [wy, wz, m, _] = transpose(
-        _mm256_loadu_pd(p(0).add(4)),
-        _mm256_loadu_pd(p(1).add(4)),
-        _mm256_loadu_pd(p(2).add(4)),
-        _mm256_loadu_pd(p(3).add(4)),
-    );
+    let [vx, vy, vz, wx] = transpose_rows(std::array::from_fn(p));
+    let [wy, wz, m, _] = transpose_rows(std::array::from_fn(|l| p(l).add(4)));
     (
         V3 {
             x: vx,
@@ -832,13 +823,12 @@ unsafe fn law4<const ROLL: bool>(
 }
 
 /// The histories of four contacts: the shear forces held, the flags, and the lanes that
-/// were active. Each record is read as a row of four by a plain load (a masked one costs
+/// were active. Each record is read as a row of four by plain loads (a masked one costs
 /// several on AMD Zen 3): the shear force, then the flags' word, which the row's use ignores.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn held4(h: [*mut ContactHistory<D3>; 4]) -> (V3, [u8; 4], V) {
-    let row = |l: usize| _mm256_loadu_pd(h[l] as *const f64);
-    let [x, y, z, _] = transpose(row(0), row(1), row(2), row(3));
+    let [x, y, z, _] = transpose_rows(h.map(|h| h as *const f64));
     let flags: [u8; 4] = std::array::from_fn(|l| (*h[l]).flags);
     let act = |l: usize| {
         if flags[l] & ACTIVE != 0 {
@@ -855,10 +845,10 @@ unsafe fn held4(h: [*mut ContactHistory<D3>; 4]) -> (V3, [u8; 4], V) {
 }
 
 /// Write four new histories (shear force `fs`, active, sliding where `sliding`, the bond
-/// flag of `old_flags` kept), each record whole by one plain store: the shear force, then the
-/// flags in the low byte of the fourth number (little-endian) and zeros in the record's
-/// padding. Lanes may repeat a record whose inputs were all read: it is written the same
-/// numbers again.
+/// flag of `old_flags` kept), each record whole by two plain stores of 16 bytes: the shear
+/// force, then the flags in the low byte of the fourth number (little-endian) and zeros in
+/// the record's padding. Lanes may repeat a record whose inputs were all read: it is written
+/// the same numbers again.
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn store4(
@@ -874,10 +864,10 @@ unsafe fn store4(
         _mm256_setr_epi64x(kept(0), kept(1), kept(2), kept(3)),
         _mm256_or_si256(bit(sliding, SLIDING), bit(roll_slip, ROLL_SLIP)),
     );
-    let rows = transpose(fs.x, fs.y, fs.z, _mm256_castsi256_pd(flags));
-    for l in 0..4 {
-        _mm256_storeu_pd(h[l] as *mut f64, rows[l]);
-    }
+    store_rows(
+        [fs.x, fs.y, fs.z, _mm256_castsi256_pd(flags)],
+        h.map(|h| h as *mut f64),
+    );
 }
 
 /// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers. Returns the

@@ -21,7 +21,7 @@ use super::{
     centres, held4, kinematics, lanes, law4, mul, pick, splat, store4, sub, Contact4, SimdTable, V,
     V3,
 };
-use crate::lanes::transpose;
+use crate::lanes::transpose_rows;
 use crate::math::D3;
 use crate::walls::Wall;
 use glam::DVec3;
@@ -257,8 +257,7 @@ unsafe fn group(
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn rows(r: [[f64; 4]; 4]) -> [V; 4] {
-    let row = |l: usize| _mm256_loadu_pd(r[l].as_ptr());
-    transpose(row(0), row(1), row(2), row(3))
+    transpose_rows(std::array::from_fn(|l| r[l].as_ptr()))
 }
 
 /// Row c (velocity, spin, centre) of four walls, as columns.
