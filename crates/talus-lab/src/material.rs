@@ -349,7 +349,9 @@ pub struct TestInput {
     /// Axial platen strain rate [1/s]; default: chosen so that the platen forces agree
     /// (a fraction of the wave speed).
     pub strain_rate: Option<f64>,
-    /// Stop when the stress falls below this fraction of the peak (default 0.7).
+    /// Stop when the stress falls below this fraction of the peak (default 0.7; 0.8 for the
+    /// biaxial test). The Brazilian test stops so only once the disc has failed: as many
+    /// bonds broken as a third of the balls along its diameter (`brazilian_failure_cracks`).
     pub stop_fraction: Option<f64>,
     /// Largest axial strain (or shear displacement / box length) before stopping.
     pub max_strain: Option<f64>,

@@ -276,6 +276,11 @@ struct AxialLoad {
     /// Fixed loading area [m²] (None: the current face area of the box).
     area: Option<f64>,
     stop_fraction: f64,
+    /// A fall of the stress below `stop_fraction` of the peak ends the test only once this
+    /// many bonds have broken (0: at once). Below that count the fall is a local failure
+    /// (a rim ball or wedge giving way under a platen), after which the platen meets the
+    /// specimen again and the load climbs back.
+    failure_cracks: u64,
     max_strain: f64,
     /// Expected failure strain (for the sampling interval).
     strain_est: f64,
@@ -368,7 +373,10 @@ fn load_axially<D: Dim>(
         });
         let dev = stress - l.confinement.unwrap_or(0.0);
         peak = peak.max(dev);
-        if (peak > 0.0 && dev < l.stop_fraction * peak && strain > 0.0) || strain > l.max_strain {
+        let failed = (c.broken_tension + c.broken_shear) as u64 >= l.failure_cracks;
+        if (peak > 0.0 && dev < l.stop_fraction * peak && strain > 0.0 && failed)
+            || strain > l.max_strain
+        {
             break;
         }
     }
@@ -404,6 +412,7 @@ pub fn ucs<D: Dim>(m: &Material) -> Result<(Run, Specimen<D>), LabError> {
         confinement: None,
         area: Some(area),
         stop_fraction: m.test.stop_fraction.unwrap_or(0.7),
+        failure_cracks: 0,
         max_strain: m.test.max_strain.unwrap_or(20.0 * eps),
         strain_est: eps,
         bands: true,
@@ -535,6 +544,7 @@ pub fn biaxial<D: Dim>(m: &Material) -> Result<Vec<(Run, Specimen<D>)>, LabError
             confinement: Some(s3),
             area: None,
             stop_fraction: m.test.stop_fraction.unwrap_or(0.8),
+            failure_cracks: 0,
             // Soil-like curves plateau: stop at 10 ε_est (at most 3 %) unless told otherwise.
             max_strain: m.test.max_strain.unwrap_or((10.0 * eps).min(0.03)),
             strain_est: eps,
@@ -601,6 +611,15 @@ pub fn brazilian_diameter<D: Dim>(m: &Material) -> f64 {
     m.specimen
         .width
         .unwrap_or(m.particles.radius_min * if D::N == 2 { 100.0 } else { 30.0 })
+}
+
+/// The bonds that must have broken before a fall of the Brazilian load counts as the disc's
+/// failure: a third of the balls along the loaded diameter. The splitting crack breaks about
+/// one bond per ball it passes; a fall with fewer cracks is a ball or a wedge under a platen
+/// giving way (on a disc of 40 R_min, a third of the packings lost their load after one
+/// broken bond at 2–19 MPa, and split at 36–38 MPa when loaded on).
+pub fn brazilian_failure_cracks(m: &Material, dia: f64) -> u64 {
+    (dia / (2.0 * m.r_mean()) / 3.0).ceil() as u64
 }
 
 /// Brazilian test: a disc (2D) or a disc of thickness D/2 (3D, axis along y) with two small
@@ -671,6 +690,7 @@ pub fn brazilian<D: Dim>(m: &Material) -> Result<(Run, Specimen<D>), LabError> {
         confinement: None,
         area: Some(area),
         stop_fraction: m.test.stop_fraction.unwrap_or(0.7),
+        failure_cracks: brazilian_failure_cracks(m, dia),
         max_strain: m.test.max_strain.unwrap_or(40.0 * eps),
         strain_est: eps,
         bands: false,

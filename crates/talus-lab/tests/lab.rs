@@ -138,19 +138,37 @@ fn ucs_scales_with_bond_strength_and_platens_agree() {
 #[test]
 fn ucs_over_brazilian_is_that_of_a_parallel_bond_model() {
     // P&C 2004: a plain parallel-bond model gives σc/σt ≈ 4 in 2D (lab granite: 20);
-    // VALIDATION.md §2 accepts 3–8. Checked on a 40 R_min disc: on larger discs (100 R_min)
-    // the first cracks form under the platens and σt comes out lower (ratio ≈ 16), an open
-    // point of the Brazilian set-up, not of the bond law.
+    // VALIDATION.md §2 accepts 3–8. Checked on 40 R_min discs (about 150 balls): one packing's
+    // σt is not a material's (over 12 packings, 21–55 MPa), so σt is the mean of four. (On
+    // larger discs (100 R_min) the first cracks form under the platens and σt comes out
+    // lower (ratio ≈ 9), an open point of the Brazilian set-up, not of the bond law.)
     let m = granite_small();
     let u = full_ucs(&m).peak;
     let mut mb = m.clone();
     mb.specimen.width = Some(40.0 * m.particles.radius_min);
-    let (t, _) = brazilian::<D2>(&mb).unwrap();
-    let ratio = u / t.peak;
+    let dia = talus_lab::tests::brazilian_diameter::<D2>(&mb);
+    let need = talus_lab::tests::brazilian_failure_cracks(&mb, dia);
+    let mut peaks = Vec::new();
+    for seed in 1..=4 {
+        mb.specimen.seed = seed;
+        let (t, _) = brazilian::<D2>(&mb).unwrap();
+        // Each disc failed (a fall of the load after a lone broken bond does not end the
+        // test), with its peak before the end.
+        let last = t.samples.last().unwrap();
+        assert!(
+            last.cracks_tension + last.cracks_shear >= need as usize && t.peak > last.stress,
+            "seed {seed}: {} cracks, peak {:e}, last {:e}",
+            last.cracks_tension + last.cracks_shear,
+            t.peak,
+            last.stress
+        );
+        peaks.push(t.peak);
+    }
+    let mean = peaks.iter().sum::<f64>() / peaks.len() as f64;
+    let ratio = u / mean;
     assert!(
         (3.0..8.0).contains(&ratio),
-        "UCS/σt = {ratio} (UCS {u:e}, σt {:e})",
-        t.peak
+        "UCS/σt = {ratio} (UCS {u:e}, σt {mean:e} from {peaks:?})"
     );
 }
 

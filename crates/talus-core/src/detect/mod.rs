@@ -2,6 +2,7 @@
 //! ball–wall candidates are found within the skin; per-contact history is carried across
 //! rebuilds by merging the sorted old and new lists.
 
+pub mod curve;
 pub mod grid;
 #[cfg(target_arch = "x86_64")]
 mod search4;
@@ -89,10 +90,22 @@ pub struct WallContacts<D: Dim> {
 /// sums do not either. Larger blocks leave fewer pairs to the gather (in a grid-ordered
 /// packing a pair crosses a block boundary when it joins two layers of cells, which lie a
 /// layer's balls apart: in a 100k column, 45 % of the pairs with 1024-ball blocks); at least
-/// `FORCE_TASKS` blocks keep the threads busy.
+/// `FORCE_TASKS` blocks keep the threads busy. Below `FORCE_TASKS` × 1024 balls the blocks
+/// are equal, four per 4096 balls (rounded up) and at least `MIN_FORCE_BLOCK` balls each: with
+/// 1024-ball blocks a 2341-ball model had blocks of 1024, 1024 and 293, and one of two threads
+/// waited for the other; an 860-ball one had a single block, which one thread ran alone.
 pub fn force_block(n: usize) -> usize {
-    (n / FORCE_TASKS).clamp(1024, 8192)
+    if n >= FORCE_TASKS * 1024 {
+        return (n / FORCE_TASKS).clamp(1024, 8192);
+    }
+    let blocks = (4 * n.div_ceil(4096)).min(n / MIN_FORCE_BLOCK).max(1);
+    n.div_ceil(blocks).max(1)
 }
+
+/// The fewest balls of a force block below `FORCE_TASKS` × 1024 balls (a smaller assembly
+/// has one block): smaller ones cost more in pairs left to the gather and in handing out
+/// than a second thread gains.
+pub const MIN_FORCE_BLOCK: usize = 200;
 
 /// The fewest force blocks that [`force_block`] aims at for large assemblies.
 pub const FORCE_TASKS: usize = 16;
@@ -1069,6 +1082,31 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// Force blocks depend on the number of balls alone: equal ones below 16 × 1024 balls,
+    /// none under `MIN_FORCE_BLOCK` balls but in a single block, n/16 above.
+    #[test]
+    fn force_blocks_are_equal_below_sixteen_thousand_balls() {
+        let blocks = |n: usize| n.div_ceil(force_block(n));
+        assert_eq!((force_block(1), blocks(1)), (1, 1));
+        assert_eq!((force_block(300), blocks(300)), (300, 1));
+        assert_eq!((force_block(600), blocks(600)), (200, 3));
+        assert_eq!((force_block(860), blocks(860)), (215, 4));
+        assert_eq!((force_block(2341), blocks(2341)), (586, 4));
+        assert_eq!((force_block(5000), blocks(5000)), (625, 8));
+        assert_eq!(blocks(16 * 1024 - 1), 16);
+        assert_eq!(force_block(20628), 1289);
+        assert_eq!(force_block(1 << 20), 8192);
+        for n in 1..20_000 {
+            let (b, k) = (force_block(n), blocks(n));
+            assert!(
+                b >= 1 && (k == 1 || b >= MIN_FORCE_BLOCK),
+                "n {n}: block {b}"
+            );
+            // Equal blocks: the last one is short by less than one ball per block.
+            assert!(n >= 16 * 1024 || b * k - n < k, "n {n}: {k} blocks of {b}");
         }
     }
 

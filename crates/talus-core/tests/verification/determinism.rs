@@ -5,7 +5,7 @@
 use talus_core::*;
 
 /// Golden hash of `scene()` after `STEPS` cycles (x86-64, IEEE f64, no FMA contraction).
-const GOLDEN: u64 = 0xa6d7968726bb0626;
+const GOLDEN: u64 = 0xc7ca81e8c04be06e;
 const STEPS: u64 = 5000;
 
 fn lcg(s: &mut u64) -> f64 {
@@ -16,7 +16,8 @@ fn lcg(s: &mut u64) -> f64 {
 }
 
 /// 600 polydisperse spheres dropped into a box of planes with a triangulated, tilted floor:
-/// friction, dashpots, rolling resistance and local damping all active.
+/// friction, dashpots, rolling resistance and local damping all active; balls reordered
+/// along the Morton curve every third rebuild.
 fn scene() -> World<D3> {
     let model = ContactModel::linear_deformability(1.0e7, 2.0, 0.5)
         .with_dashpot(Dashpot::pfc(0.2, 0.1, 3))
@@ -99,6 +100,8 @@ fn one_and_two_threads_are_bit_identical_and_match_golden() {
         c1 > 500,
         "the scene must have many contacts to mean anything: {c1}"
     );
+    // Three force blocks of 200 balls: the gather sums shares from earlier blocks too.
+    assert_eq!(talus_core::detect::force_block(600), 200);
     assert_eq!(c1, c2);
     assert_eq!(h1, h2, "state differs between 1 and 2 threads");
     if std::env::var("TALUS_BLESS").is_ok() {
