@@ -171,7 +171,7 @@ pub struct World<D: Dim> {
     pub timers: StageTimers,
     /// Number of neighbour-list rebuilds so far.
     pub rebuilds: u64,
-    /// Reorder balls along the Morton curve of the cells every this many rebuilds (0: never), for cache
+    /// Reorder balls by cell (`detect::curve`) every this many rebuilds (0: never), for cache
     /// locality. Ball indices change; ball `id`s do not.
     pub reorder_interval: u64,
     pub(crate) contacts: BallContacts<D>,
@@ -366,11 +366,11 @@ impl<D: Dim> World<D> {
         self.timers.detect += t0.elapsed().as_secs_f64();
     }
 
-    /// Sort balls by cell along the Morton curve (`detect::curve`) so that neighbours sit
-    /// close in memory.
+    /// Sort balls by cell (along the Morton curve, or in the grid's order for large
+    /// assemblies: `detect::curve`) so that neighbours sit close in memory.
     fn reorder(&mut self, cell: f64) {
         let p3: Vec<[f64; 3]> = self.balls.pos.iter().map(|p| p.to3()).collect();
-        let order = crate::detect::curve::morton_order(&p3, cell, D::N);
+        let order = crate::detect::curve::reorder(&p3, cell, D::N);
         if order.iter().enumerate().all(|(k, &o)| k == o as usize) {
             return;
         }

@@ -1,9 +1,17 @@
-//! The order in which a reorder lays the balls out in memory: grid cells along a Morton
-//! (Z-order) curve, balls of one cell in their index order. Cells near each other in space
-//! are near each other along the curve in every direction, where the search grid's own
-//! order (x fastest, then y, then z) puts a ball's neighbours in the next layer a whole layer
-//! of cells away. So a pair's second ball lies closer in memory to its first: fewer cache
-//! misses in the force pass, and fewer pairs reach into a later force block.
+//! The order in which a reorder lays the balls out in memory ([`reorder`]): below
+//! [`MORTON_BELOW`] balls, grid cells along a Morton (Z-order) curve, balls of one cell in
+//! their index order; from there on, the search grid's own order (x fastest, then y, then z).
+//!
+//! Along the curve, cells near each other in space are near each other in memory in every
+//! direction, where the grid's order puts a ball's neighbours in the next layer a whole layer
+//! of cells away; so fewer pairs reach into a later force block (the 100k column: 34 thousand
+//! against 52 thousand) and a simulated cache without prefetching misses less. But the curve
+//! jumps at the edges of its octants: a few percent of the pairs join balls tens of
+//! thousands apart, misses that no prefetcher foresees, while the grid's order reads each
+//! layer of cells as a stream a layer behind the first balls. Timed on Zen 5 (BENCHMARKS.md,
+//! twenty-second session), the grid's order took 0.70–0.82 of the curve's time per ball-step
+//! in the 100k-ball cases at one thread, and the curve 0.85–0.95 of the grid's in the 20k
+//! flowing column (the other 20k cases alike within the noise): hence the cut between them.
 
 use rayon::prelude::*;
 
@@ -38,6 +46,21 @@ pub fn morton(c: [u64; 3], dim: usize) -> u64 {
         spread2(c[0]) | (spread2(c[1]) << 1)
     } else {
         spread3(c[0]) | (spread3(c[1]) << 1) | (spread3(c[2]) << 2)
+    }
+}
+
+/// Balls from which a reorder lays them out in the grid's order rather than along the curve
+/// (see the module's note: measured at 20 628 and 96 225 balls, the cut lies between).
+pub const MORTON_BELOW: usize = 48 * 1024;
+
+/// The order of a reorder of the balls at `pos` into cells of size `cell`: along the Morton
+/// curve below [`MORTON_BELOW`] balls, else the grid's order (both a function of the
+/// positions alone).
+pub fn reorder(pos: &[[f64; 3]], cell: f64, dim: usize) -> Vec<u32> {
+    if pos.len() < MORTON_BELOW {
+        morton_order(pos, cell, dim)
+    } else {
+        super::grid::BallGrid::build(pos, cell, dim).order
     }
 }
 
@@ -96,6 +119,25 @@ mod tests {
         assert_eq!(morton([1, 1, 0], 2), 0b11);
         assert_eq!(morton([2, 1, 0], 2), 0b110);
         assert_eq!(morton([u32::MAX as u64, 0, 0], 2), 0x5555_5555_5555_5555);
+    }
+
+    /// A reorder follows the curve below `MORTON_BELOW` balls and the grid's order from there.
+    #[test]
+    fn large_assemblies_are_laid_out_in_the_grids_order() {
+        let mut s = 1u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [MORTON_BELOW - 1, MORTON_BELOW] {
+            let pos: Vec<[f64; 3]> = (0..n).map(|_| [next(), next(), 2.0 * next()]).collect();
+            let (o, m) = (reorder(&pos, 0.05, 3), morton_order(&pos, 0.05, 3));
+            let g = super::super::grid::BallGrid::build(&pos, 0.05, 3).order;
+            assert_ne!(m, g, "the two orders must differ to tell them apart");
+            assert_eq!(o, if n < MORTON_BELOW { m } else { g }, "{n} balls");
+        }
     }
 
     /// Every ball once; the eight cells of a 2 × 2 × 2 block come before any other, and one
