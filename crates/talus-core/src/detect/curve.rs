@@ -4,14 +4,15 @@
 //!
 //! Along the curve, cells near each other in space are near each other in memory in every
 //! direction, where the grid's order puts a ball's neighbours in the next layer a whole layer
-//! of cells away; so fewer pairs reach into a later force block (the 100k column: 34 thousand
-//! against 52 thousand) and a simulated cache without prefetching misses less. But the curve
-//! jumps at the edges of its octants: a few percent of the pairs join balls tens of
-//! thousands apart, misses that no prefetcher foresees, while the grid's order reads each
-//! layer of cells as a stream a layer behind the first balls. Timed on Zen 5 (BENCHMARKS.md,
-//! twenty-second session), the grid's order took 0.70–0.82 of the curve's time per ball-step
-//! in the 100k-ball cases at one thread, and the curve 0.85–0.95 of the grid's in the 20k
-//! flowing column (the other 20k cases alike within the noise): hence the cut between them.
+//! of cells away; so fewer pairs reach into a later force block (the peers' 100k box: 34
+//! thousand against 52 thousand) and a simulated cache without prefetching misses less. But
+//! the curve breaks the rows of cells into pieces and jumps at the edges of its octants,
+//! where the grid's order reads each row whole, as a stream a layer behind the first balls
+//! (most likely what the prefetchers reward). Timed on Zen 5 (BENCHMARKS.md, twenty-second
+//! session), the grid's order took 0.70–0.82 of the curve's time per ball-step in the
+//! 100k-ball cases at one thread (slabs of a few layers with the curve inside each were no
+//! better), and the curve 0.85–0.95 of the grid's in the 20k flowing column (the other 20k
+//! cases alike within the noise): hence the cut between them.
 
 use rayon::prelude::*;
 
