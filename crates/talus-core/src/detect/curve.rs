@@ -51,7 +51,8 @@ pub fn morton(c: [u64; 3], dim: usize) -> u64 {
 }
 
 /// Balls from which a reorder lays them out in the grid's order rather than along the curve
-/// (see the module's note: measured at 20 628 and 96 225 balls, the cut lies between).
+/// (see the module's note: the curve gains at 20 628 balls, the grid's order at 96 225, and
+/// neither at 35 000 and 50 000 balls of the same column).
 pub const MORTON_BELOW: usize = 48 * 1024;
 
 /// The order of a reorder of the balls at `pos` into cells of size `cell`: along the Morton
