@@ -171,3 +171,98 @@ fn a_closed_standard_output_ends_the_bench_quietly() {
 /// SIGPIPE's number (13 on every Unix that talus builds for).
 #[cfg(unix)]
 const SIGPIPE: i32 = 13;
+
+/// `--dim 2` runs discs of unit thickness: a lattice of discs held clear of the floor and of
+/// each other falls freely, so after n steps of dt = 1e-5 s its kinetic energy is
+/// N · ½ πr²ρ (g n dt)², the disc's mass (not the sphere's 4/3 πr³ρ, 150 times smaller
+/// at r = 5 mm) under gravity along −y. The centred-difference update makes velocity
+/// exactly g n dt after n steps from rest, so only rounding is left: 1e-9 relative. The same
+/// lattice set on the floor (y = r) touches it and loses energy to the dashpot; a 3D ball file
+/// and a dimension other than 2 or 3 are refused, naming the line or the flag.
+#[test]
+fn dim_2_runs_discs_of_unit_thickness_under_gravity_along_minus_y() {
+    let dir = std::env::temp_dir().join(format!("talus-bench-2d-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (r, rho, g, dt) = (0.005_f64, 2500.0_f64, 9.81_f64, 1.0e-5_f64);
+    let lattice = |y0: f64, dy: f64| {
+        let mut s = String::from("# x y r\n");
+        for k in 0..60 {
+            let (i, j) = (k % 10, k / 10);
+            s += &format!("{} {} {r}\n", 0.0102 * i as f64, y0 + dy * j as f64);
+        }
+        s
+    };
+    let ke_of = |text: String, steps: &str| {
+        let f = dir.join("discs.xy");
+        std::fs::write(&f, text).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+            .args([
+                "bench",
+                "collapse",
+                "--dim",
+                "2",
+                "--input",
+                f.to_str().unwrap(),
+            ])
+            .args(["--steps", steps, "--threads", "2"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(out.contains("balls 60"), "{out}");
+        let ke: f64 = out
+            .lines()
+            .last()
+            .unwrap()
+            .strip_prefix("kinetic_energy_j ")
+            .unwrap()
+            .parse()
+            .unwrap();
+        ke
+    };
+    let n = 300.0;
+    let free = ke_of(lattice(0.5, 0.0102), "300");
+    let want = 60.0 * 0.5 * std::f64::consts::PI * r * r * rho * (g * n * dt).powi(2);
+    assert!(
+        ((free - want) / want).abs() < 1e-9,
+        "free fall: {free} J, want {want} J"
+    );
+    // Stacked in touching columns on the floor, the discs are held up: far less kinetic
+    // energy than in free fall (a tenth is a loose bound for 300 steps of settling).
+    let resting = ke_of(lattice(r, 2.0 * r), "300");
+    assert!(
+        resting >= 0.0 && resting < 0.1 * want,
+        "{resting} vs {want}"
+    );
+    // A 3D ball file (four columns) is not a disc file.
+    let f3 = dir.join("balls.xyz");
+    std::fs::write(&f3, "0 0 0.5 0.005\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args([
+            "bench",
+            "collapse",
+            "--dim",
+            "2",
+            "--input",
+            f3.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("balls.xyz") && err.contains("line 1"), "{err}");
+    let o = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args([
+            "bench",
+            "collapse",
+            "--dim",
+            "4",
+            "--input",
+            f3.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--dim"));
+    std::fs::remove_dir_all(&dir).ok();
+}
