@@ -245,25 +245,42 @@ pub(crate) fn pair_pass<D: Dim>(
     };
     #[cfg(target_arch = "x86_64")]
     if let Some(t) = fast.as_ref().or(rolling.as_ref()) {
-        if std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
-            && simd::available()
-        {
-            if let Some(st) = simd::SimdTable::new(t) {
+        use std::any::TypeId;
+        let (d3, d2) = (
+            TypeId::of::<D>() == TypeId::of::<crate::math::D3>(),
+            TypeId::of::<D>() == TypeId::of::<crate::math::D2>(),
+        );
+        let st = if (d3 || d2) && simd::available() {
+            simd::SimdTable::new(t)
+        } else {
+            None
+        };
+        if let Some(st) = st {
+            let found = if d3 {
                 // SAFETY: D is D3 (checked above), so the views have D3's types.
                 let v3 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D3>) };
-                let found = if p.magnitudes {
+                if p.magnitudes {
                     simd::block_pass::<true>(v3, &st, dt, schedule)
                 } else {
                     simd::block_pass::<false>(v3, &st, dt, schedule)
-                };
-                balls.force = force;
-                balls.moment = moment;
-                balls.force_mag = fmag;
-                return PairPass {
-                    found,
-                    breaks: Vec::new(),
-                };
-            }
+                }
+            } else {
+                // SAFETY: D is D2 (checked above), so the views have D2's types. (Its
+                // table has no rolling resistance: `rolling` is made for D3 alone.)
+                let v2 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D2>) };
+                if p.magnitudes {
+                    simd::discs::block_pass::<true>(v2, &st, dt, schedule)
+                } else {
+                    simd::discs::block_pass::<false>(v2, &st, dt, schedule)
+                }
+            };
+            balls.force = force;
+            balls.moment = moment;
+            balls.force_mag = fmag;
+            return PairPass {
+                found,
+                breaks: Vec::new(),
+            };
         }
     }
     let r = if let Some(t) = fast.as_ref() {

@@ -27,12 +27,13 @@ use crate::contact::model::{DashpotCoefficients, Stiffness};
 use crate::detect::force_block;
 use crate::detect::{PairForce, STATE_HIST};
 use crate::lanes::{store_rows, transpose_rows, SQUEEZE};
-use crate::math::{Vector, D3};
+use crate::math::{Dim, Vector, D3};
 use glam::DVec3;
 use std::arch::x86_64::*;
 
 use super::linear::{LinearLaw, LinearTable};
 
+pub(super) mod discs;
 pub(super) mod planes;
 
 /// Whether this processor runs the kernel.
@@ -254,15 +255,28 @@ pub(crate) fn block_pass<const MAG: bool>(
     dt: f64,
     schedule: &mut Schedule,
 ) -> Watches {
+    // SAFETY: `available()` was checked by the caller; the pass gives each task its block.
+    staged_pass(v, schedule, |s, base, end| unsafe {
+        one_block::<MAG>(s, v, t, dt, base, end)
+    })
+}
+
+/// The force blocks of a kernel's pair loop, each through `block` (its three phases, with
+/// the thread's stage) and then the wall pass of its balls; the blocks' findings joined in
+/// block order.
+pub(super) fn staged_pass<D: Dim>(
+    v: &Views<D>,
+    schedule: &mut Schedule,
+    block: impl Fn(&mut Stage, usize, usize) -> (OverlapWatch, bool) + Sync,
+) -> Watches {
     let nb = v.xr.len();
-    let block = force_block(nb);
-    let blocks = schedule.run(nb.div_ceil(block), Pass::Pairs, |blk| {
+    let size = force_block(nb);
+    let blocks = schedule.run(nb.div_ceil(size), Pass::Pairs, |blk| {
         STAGE.with(|s| {
             let s = &mut *s.borrow_mut();
-            let (base, end) = (blk * block, ((blk + 1) * block).min(nb));
-            // SAFETY: `available()` was checked by the caller; balls base..end (and their
-            // pairs) belong to this task alone.
-            let (watch, bounded) = unsafe { one_block::<MAG>(s, v, t, dt, base, end) };
+            let (base, end) = (blk * size, ((blk + 1) * size).min(nb));
+            // Balls base..end (and their pairs) belong to this task alone.
+            let (watch, bounded) = block(s, base, end);
             // SAFETY: as above.
             let (wall_watch, walls_bounded) = unsafe { block_walls(v, base, end) };
             Watches {
@@ -351,7 +365,7 @@ unsafe fn one_block<const MAG: bool>(
 /// AVX2 must be present; the state bytes, slots and histories of pairs k0..k1 must belong
 /// to the calling task.
 #[target_feature(enable = "avx2")]
-unsafe fn stage_pairs(s: &mut Stage, v: &Views<D3>, k0: usize, k1: usize) -> usize {
+unsafe fn stage_pairs<D: Staged>(s: &mut Stage, v: &Views<D>, k0: usize, k1: usize) -> usize {
     let (ci, cj) = (v.ci, v.cj);
     assert!(k0 <= k1 && k1 <= ci.len() && k1 <= cj.len());
     assert!(s.k.len() >= k1 - k0 + 4);
@@ -368,15 +382,11 @@ unsafe fn stage_pairs(s: &mut Stage, v: &Views<D3>, k0: usize, k1: usize) -> usi
         let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xB1>(top));
         assert!((_mm_cvtsi128_si32(top) as u32 as usize) < v.xr.len());
         let lane_of = |x: &[u32], l: usize| *x.get_unchecked(k + l);
-        let [xi, yi, zi, ri] = centres_unchecked(v.xr, std::array::from_fn(|l| lane_of(ci, l)));
-        let [xj, yj, zj, rj] = centres_unchecked(v.xr, std::array::from_fn(|l| lane_of(cj, l)));
-        let d = V3 {
-            x: sub(xj, xi),
-            y: sub(yj, yi),
-            z: sub(zj, zi),
-        };
-        let rs = add(ri, rj);
-        let touch = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d.dot(d), mul(rs, rs)));
+        let touch = D::touching4(
+            v.xr,
+            std::array::from_fn(|l| lane_of(ci, l)),
+            std::array::from_fn(|l| lane_of(cj, l)),
+        );
         let keep = _mm_loadu_si128(SQUEEZE[touch as usize].as_ptr() as *const __m128i);
         let squeeze = |x: __m128i| _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(x), keep));
         let kv = _mm_add_epi32(_mm_set1_epi32(k as i32), lane);
@@ -430,6 +440,32 @@ unsafe fn stage_pairs(s: &mut Stage, v: &Views<D3>, k0: usize, k1: usize) -> usi
         }
     }
     staged
+}
+
+/// What phase 1 needs of a dimension: the touching test of four pairs in lanes.
+pub(super) trait Staged: Dim {
+    /// Bit l set where pair (i[l], j[l]) touches: the scalar loop's `d·d < (ri + rj)²`, its
+    /// operations in its order.
+    ///
+    /// # Safety
+    /// AVX2 must be present; every index must be below `xr.len()`.
+    unsafe fn touching4(xr: &[(Self::Vector, f64)], i: [u32; 4], j: [u32; 4]) -> i32;
+}
+
+impl Staged for D3 {
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn touching4(xr: &[(DVec3, f64)], i: [u32; 4], j: [u32; 4]) -> i32 {
+        let [xi, yi, zi, ri] = centres_unchecked(xr, i);
+        let [xj, yj, zj, rj] = centres_unchecked(xr, j);
+        let d = V3 {
+            x: sub(xj, xi),
+            y: sub(yj, yi),
+            z: sub(zj, zi),
+        };
+        let rs = add(ri, rj);
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d.dot(d), mul(rs, rs)))
+    }
 }
 
 /// Centre coordinates and radii of four balls: their rows (x, y, z, r) turned into columns.
@@ -735,8 +771,135 @@ unsafe fn law4<const ROLL: bool>(
         followed.pick(v0, empty)
     };
     let fs_old = vzero.pick(follow(fs0), was_active);
+    let area = |r: V| mul(mul(splat(std::f64::consts::PI), r), r);
+    let Linear4 {
+        f,
+        fs,
+        sliding,
+        fn_el,
+        ks,
+        c,
+    } = linear4(
+        t,
+        pv,
+        (n, gap, vc),
+        fs_old,
+        was_active,
+        vdt,
+        area,
+        radii,
+        mass,
+    );
+    if !ROLL {
+        return (f, fs, sliding, vzero, zero);
+    }
+    // Rolling resistance (rrlinear), as the composed law: the moment held turned with the
+    // plane (zero on a fresh contact), the bend increment on the spring k_r = k_s R̄², then
+    // the limit μ_r R̄ F_n; a lane with k_s = 0 has none.
+    let (r1, r2) = r12;
+    let mr_old = vzero.pick(follow(mr0), was_active);
+    let rbar = _mm256_div_pd(mul(r1, r2), add(r1, r2));
+    let kr = mul(mul(ks, rbar), rbar);
+    let bend = dw.sub(n.scale(dw.dot(n)));
+    let dth = bend.scale(mul(vdt, c));
+    let trial = mr_old.sub(dth.scale(kr));
+    let lim = mul(mul(pv[5], rbar), fn_el);
+    let tn = _mm256_sqrt_pd(trial.dot(trial));
+    let slips = _mm256_cmp_pd::<_CMP_GT_OQ>(tn, lim);
+    let mr = trial.pick(trial.scale(_mm256_div_pd(lim, tn)), slips);
+    let springy = _mm256_cmp_pd::<_CMP_GT_OQ>(ks, zero);
+    (
+        f,
+        fs,
+        sliding,
+        vzero.pick(mr, springy),
+        _mm256_and_pd(slips, springy),
+    )
+}
 
-    // The law (linear_force), operation for operation.
+/// Four lanes of a vector of the kernel's dimension ([`V3`], [`discs::V2`]): what the linear
+/// law does with them.
+pub(super) trait Lanes: Copy {
+    /// The zero vector in every lane.
+    unsafe fn zero() -> Self;
+    unsafe fn add(self, o: Self) -> Self;
+    unsafe fn sub(self, o: Self) -> Self;
+    unsafe fn scale(self, s: V) -> Self;
+    /// The components' products summed left to right, as glam's dot.
+    unsafe fn dot(self, o: Self) -> V;
+    /// Lanes of `o` where `m` is set, of `self` elsewhere.
+    unsafe fn pick(self, o: Self, m: V) -> Self;
+}
+
+impl Lanes for V3 {
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn zero() -> Self {
+        let z = _mm256_setzero_pd();
+        V3 { x: z, y: z, z }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn add(self, o: Self) -> Self {
+        V3::add(self, o)
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn sub(self, o: Self) -> Self {
+        V3::sub(self, o)
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn scale(self, s: V) -> Self {
+        V3::scale(self, s)
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn dot(self, o: Self) -> V {
+        V3::dot(self, o)
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pick(self, o: Self, m: V) -> Self {
+        V3::pick(self, o, m)
+    }
+}
+
+/// What [`linear4`] gives: the force on the second body, the new shear force, the sliding
+/// lanes, and for rolling resistance the elastic normal force, the shear stiffness and the
+/// activation factor.
+pub(super) struct Linear4<L> {
+    pub f: L,
+    pub fs: L,
+    pub sliding: V,
+    pub fn_el: V,
+    pub ks: V,
+    pub c: V,
+}
+
+/// `linear_force` of four contacts after the held shear force has followed the contact
+/// plane (`fs_old`, zero on fresh lanes), operation for operation, in either dimension:
+/// normal (`n`, `gap`, relative velocity `vc`) and shear springs, dashpots, the Coulomb cap.
+/// `area` gives the deformability method's contact area of a radius (`D::contact_area`),
+/// `radii` its radius and length, `mass` the contact's mass (each asked for only where the
+/// table's shape needs it).
+#[inline]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn linear4<L: Lanes>(
+    t: &SimdTable,
+    pv: &[V; 6],
+    (n, gap, vc): (L, V, L),
+    fs_old: L,
+    was_active: V,
+    vdt: V,
+    area: impl FnOnce(V) -> V,
+    radii: impl FnOnce() -> (V, V),
+    mass: impl FnOnce() -> V,
+) -> Linear4<L> {
+    let zero = _mm256_setzero_pd();
+    let one = splat(1.0);
+    let vzero = L::zero();
     let param = |c: usize| pv[c];
     let overlap = neg(gap);
     let vn = vc.dot(n);
@@ -756,8 +919,7 @@ unsafe fn law4<const ROLL: bool>(
     let (kn, ks) = if t.deformability {
         let (emod, kratio) = (param(0), param(1));
         let (r, l) = radii();
-        let area = mul(mul(splat(std::f64::consts::PI), r), r);
-        let kn = _mm256_div_pd(mul(area, emod), l);
+        let kn = _mm256_div_pd(mul(area(r), emod), l);
         (kn, _mm256_div_pd(kn, kratio))
     } else {
         (param(0), param(1))
@@ -795,31 +957,14 @@ unsafe fn law4<const ROLL: bool>(
         fds = fds.pick(vzero, sliding);
     }
     let f = n.scale(add(fn_el, fdn)).add(fs).add(fds);
-    if !ROLL {
-        return (f, fs, sliding, vzero, zero);
-    }
-    // Rolling resistance (rrlinear), as the composed law: the moment held turned with the
-    // plane (zero on a fresh contact), the bend increment on the spring k_r = k_s R̄², then
-    // the limit μ_r R̄ F_n; a lane with k_s = 0 has none.
-    let (r1, r2) = r12;
-    let mr_old = vzero.pick(follow(mr0), was_active);
-    let rbar = _mm256_div_pd(mul(r1, r2), add(r1, r2));
-    let kr = mul(mul(ks, rbar), rbar);
-    let bend = dw.sub(n.scale(dw.dot(n)));
-    let dth = bend.scale(mul(vdt, c));
-    let trial = mr_old.sub(dth.scale(kr));
-    let lim = mul(mul(param(5), rbar), fn_el);
-    let tn = _mm256_sqrt_pd(trial.dot(trial));
-    let slips = _mm256_cmp_pd::<_CMP_GT_OQ>(tn, lim);
-    let mr = trial.pick(trial.scale(_mm256_div_pd(lim, tn)), slips);
-    let springy = _mm256_cmp_pd::<_CMP_GT_OQ>(ks, zero);
-    (
+    Linear4 {
         f,
         fs,
         sliding,
-        vzero.pick(mr, springy),
-        _mm256_and_pd(slips, springy),
-    )
+        fn_el,
+        ks,
+        c,
+    }
 }
 
 /// The histories of four contacts: the shear forces held, the flags, and the lanes that
@@ -1029,7 +1174,9 @@ mod tests {
 
     use crate::forces::testkit::{dashpots, stiffnesses, Rng};
 
-    fn tables() -> Vec<ContactTable> {
+    /// Law tables of every shape the kernels serve: both stiffness forms, every dashpot
+    /// form, both friction bases, with and without the activation correction; two materials.
+    pub(super) fn tables() -> Vec<ContactTable> {
         let mut v = Vec::new();
         for stiff in stiffnesses() {
             for (d, dash) in dashpots().into_iter().enumerate() {

@@ -268,6 +268,75 @@ fn rolling_resistance_in_the_kernel_gives_the_composed_laws_bits() {
     );
 }
 
+/// The kernel for discs gives the composed law's bits, and 1 and 2 threads agree: a 2D
+/// column of 2600 discs, 40 wide (four force blocks, so pairs cross block boundaries),
+/// collapsing between side walls on a floor with linear springs, Coulomb friction and
+/// dashpots by ratio; the state hash and every pair's flags (sliding included) compared.
+#[test]
+fn kernel_for_discs_gives_the_composed_laws_bits() {
+    let run = |threads: usize, composed: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let model =
+                ContactModel::linear(2.0e6, 1.0e6, 0.5).with_dashpot(Dashpot::pfc(0.3, 0.1, 0));
+            let mut w = World::<D2>::new(ContactTable::uniform(1, model));
+            w.timestep = Timestep::Auto { safety: 0.5 };
+            w.gravity = DVec2::new(0.0, -9.81);
+            w.skin = 0.002;
+            w.reorder_interval = 2;
+            let mut s = 9u64;
+            for k in 0..2600 {
+                let (ix, iy) = (k % 40, k / 40);
+                let p = DVec2::new(0.01 * ix as f64, 0.005 + 0.01 * iy as f64);
+                let i = w.balls.add(p, 0.0049 + 0.0001 * lcg(&mut s), 2500.0, 0) as usize;
+                w.balls.vel[i] = DVec2::new(lcg(&mut s) - 0.5, -lcg(&mut s)) * 0.2;
+                w.balls.spin[i] = 10.0 * (lcg(&mut s) - 0.5);
+            }
+            w.walls.push(Wall::plane("floor", DVec2::ZERO, DVec2::Y, 0));
+            w.walls
+                .push(Wall::plane("left", DVec2::new(-0.006, 0.0), DVec2::X, 0));
+            w.walls
+                .push(Wall::plane("right", DVec2::new(0.396, 0.0), -DVec2::X, 0));
+            w.composed_law_only = composed;
+            w.cycle(1500).unwrap();
+            let c = w.ball_contacts();
+            assert!(
+                c.cross_block_pairs() > 100,
+                "pairs must cross force blocks: {}",
+                c.cross_block_pairs()
+            );
+            let flags: Vec<u8> = c.hist.iter().map(|h| h.flags).collect();
+            (w.state_hash(), flags)
+        })
+    };
+    let a = run(1, false);
+    let touching =
+        a.1.iter()
+            .filter(|f| **f & contact::law::ACTIVE != 0)
+            .count();
+    let sliding = (a.1.iter())
+        .filter(|f| **f & contact::law::SLIDING != 0)
+        .count();
+    assert!(
+        touching > 2000 && sliding > 5,
+        "the column must be in contact, some of it sliding: {touching} touching, {sliding} sliding"
+    );
+    let c = run(1, true);
+    assert!(a.0 == c.0, "kernel and composed law: states differ");
+    assert!(a.1 == c.1, "kernel and composed law: flags differ");
+    assert!(
+        run(2, false) == a,
+        "kernel for discs: 1 and 2 threads differ"
+    );
+    assert!(
+        run(2, true) == c,
+        "composed law in 2D: 1 and 2 threads differ"
+    );
+}
+
 /// The bits of everything a cycle leaves in the ball arrays, the counters and the ledger.
 fn full_state(w: &World<D3>) -> Vec<u64> {
     let b = &w.balls;
