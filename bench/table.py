@@ -3,7 +3,9 @@ code's smallest ns per ball-step over the rounds, the ratios of those, the range
 talus/LAMMPS round by round, the kinetic energy's relative difference from LAMMPS', and the
 largest peak memory of the runs (for LAMMPS, of its largest process).
 
-usage: python3 bench/table.py OUT
+usage: python3 bench/table.py OUT [CASES]
+  CASES  the cases in order, space-separated (default: the 3D peers' six); the LIGGGHTS
+         columns are left out where the sitting has no LIGGGHTS runs (bench/peers2d)
 """
 
 import glob
@@ -28,22 +30,22 @@ def runs(out, code, case, threads):
     return sorted(glob.glob(f"{out}/{code}-{case}-{threads}-*.txt"))
 
 
-def main(out):
+def main(out, cases):
     before = bool(glob.glob(f"{out}/base-*.txt"))
-    head = ["case", "cores"] + (["talus before"] if before else []) + ["talus", "LAMMPS", "LIGGGHTS"]
-    head += (["after/before"] if before else []) + [
-        "talus/LAMMPS",
-        "talus/LIGGGHTS",
+    lig = bool(glob.glob(f"{out}/liggghts-*.txt"))
+    head = ["case", "cores"] + (["talus before"] if before else []) + ["talus", "LAMMPS"]
+    head += (["LIGGGHTS"] if lig else []) + (["after/before"] if before else [])
+    head += ["talus/LAMMPS"] + (["talus/LIGGGHTS"] if lig else []) + [
         "per-round talus/LAMMPS",
         "KE rel. diff vs LAMMPS",
         "peak MiB (talus / LAMMPS)",
     ]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
-    for case in "col20k flow20k box20k col100k flow100k box100k".split():
+    for case in cases:
         for threads in (1, 2):
             files = {c: runs(out, c, case, threads) for c in ("base", "talus", "lammps", "liggghts")}
-            if not files["talus"] or not files["lammps"] or not files["liggghts"]:
+            if not files["talus"] or not files["lammps"] or (lig and not files["liggghts"]):
                 continue
             best = {c: min(field(p, "ns_per_ball_step") for p in fs) for c, fs in files.items() if fs}
             peak = {c: max(field(p, "peak_rss_mib") for p in fs) for c, fs in files.items() if fs}
@@ -53,13 +55,12 @@ def main(out):
             ]
             ke = field(files["talus"][0], "kinetic_energy_j")
             ke_lammps = field(files["lammps"][0], "kinetic_energy_j")
-            t, l, g = best["talus"], best["lammps"], best["liggghts"]
+            t, l, g = best["talus"], best["lammps"], best.get("liggghts", math.nan)
             row = [case, str(threads)] + ([f"{best['base']:.1f}"] if before else [])
-            row += [f"{t:.1f}", f"{l:.1f}", f"{g:.1f}"]
+            row += [f"{t:.1f}", f"{l:.1f}"] + ([f"{g:.1f}"] if lig else [])
             row += [f"{t / best['base']:.2f}"] if before else []
+            row += [f"{t / l:.2f}"] + ([f"{t / g:.2f}"] if lig else [])
             row += [
-                f"{t / l:.2f}",
-                f"{t / g:.2f}",
                 f"{min(per_round):.2f}–{max(per_round):.2f}",
                 f"{(ke - ke_lammps) / ke_lammps:.1e}",
                 f"{peak['talus']:.0f} / {peak['lammps']:.0f}",
@@ -68,4 +69,5 @@ def main(out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    default = "col20k flow20k box20k col100k flow100k box100k"
+    main(sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else default).split())

@@ -16,6 +16,8 @@ use linear::{linear_force, LinearTable};
 use rayon::prelude::*;
 
 #[cfg(target_arch = "x86_64")]
+mod gather2;
+#[cfg(target_arch = "x86_64")]
 mod gather3;
 mod linear;
 mod schedule;
@@ -1260,11 +1262,28 @@ pub(crate) fn sphere_gather<D: Dim>(p: &ForceParams<D>) -> bool {
     }
 }
 
+/// Whether [`gather`] runs the loop for discs in SSE registers ([`gather2`]).
+fn disc_gather<D: Dim>(p: &ForceParams<D>) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !p.energy
+            && !p.plain_gather
+            && std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D2>()
+            && is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = p;
+        false
+    }
+}
+
 /// The gather loop for the mirrors' switches, compiled for AVX2 where the processor has it.
 fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
     commit: bool,
     drift: bool,
     spheres: bool,
+    discs: bool,
 ) -> GatherLoop<D> {
     #[cfg(target_arch = "x86_64")]
     if spheres {
@@ -1273,6 +1292,15 @@ fn gather_loop<D: Dim, const ENERGY: bool, const MAG: bool>(
             (false, true) => gather_spheres::<D, MAG, false, true>,
             (true, false) => gather_spheres::<D, MAG, true, false>,
             (true, true) => gather_spheres::<D, MAG, true, true>,
+        };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if discs && !ENERGY {
+        return match (commit, drift) {
+            (false, false) => gather_discs::<D, MAG, false, false>,
+            (false, true) => gather_discs::<D, MAG, false, true>,
+            (true, false) => gather_discs::<D, MAG, true, false>,
+            (true, true) => gather_discs::<D, MAG, true, true>,
         };
     }
     #[cfg(target_arch = "x86_64")]
@@ -1304,6 +1332,20 @@ unsafe fn gather_spheres<D: Dim, const M: bool, const C: bool, const R: bool>(
     // SAFETY: D is D3 (the caller's condition), so the views have D3's types.
     let g3 = &*(g as *const GatherViews<'_, D> as *const GatherViews<'_, crate::math::D3>);
     gather3::gather_block::<M, C, R>(g3, range)
+}
+
+/// [`gather2::gather_block`], the gather for discs in SSE registers.
+///
+/// # Safety
+/// D must be [`crate::math::D2`] and the processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+unsafe fn gather_discs<D: Dim, const M: bool, const C: bool, const R: bool>(
+    g: &GatherViews<'_, D>,
+    range: std::ops::Range<usize>,
+) -> Gathered {
+    // SAFETY: D is D2 (the caller's condition), so the views have D2's types.
+    let g2 = &*(g as *const GatherViews<'_, D> as *const GatherViews<'_, crate::math::D2>);
+    gather2::gather_block::<M, C, R>(g2, range)
 }
 
 /// [`gather_block`] as compiled for any x86-64 (or other) processor.
@@ -1863,11 +1905,12 @@ pub(crate) fn gather<D: Dim>(
     };
     // Each combination of switches gets its own loop, without per-ball tests of them.
     let (c, d) = (commit, drift.is_some());
+    let discs = disc_gather(p);
     let run = match (p.energy, p.magnitudes) {
-        (false, false) => gather_loop::<D, false, false>(c, d, spheres),
-        (false, true) => gather_loop::<D, false, true>(c, d, spheres),
-        (true, false) => gather_loop::<D, true, false>(c, d, spheres),
-        (true, true) => gather_loop::<D, true, true>(c, d, spheres),
+        (false, false) => gather_loop::<D, false, false>(c, d, spheres, discs),
+        (false, true) => gather_loop::<D, false, true>(c, d, spheres, discs),
+        (true, false) => gather_loop::<D, true, false>(c, d, spheres, discs),
+        (true, true) => gather_loop::<D, true, true>(c, d, spheres, discs),
     };
     // Chunks of 512 balls, shared among the threads by their own times (`Schedule`).
     const CHUNK: usize = 512;

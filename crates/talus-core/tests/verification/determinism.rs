@@ -611,6 +611,96 @@ fn sphere_gather_gives_the_plain_gathers_bits() {
     );
 }
 
+/// The gather for discs in SSE registers gives the plain gather's bits: 900 polydisperse
+/// discs falling into a box of two side planes over a tilted polyline floor, with local
+/// damping, discs fixed in some degrees of freedom (x, y, spin), applied forces, force
+/// magnitudes for the unbalanced-force ratios, and fused chains that meet single steps.
+/// (`composed_law_only` runs the plain loop; on a processor without AVX2 both runs take it,
+/// and the test checks nothing new.)
+#[test]
+fn disc_gather_gives_the_plain_gathers_bits() {
+    let make = |plain: bool| {
+        let model = ContactModel::linear(2.0e6, 1.0e6, 0.5).with_dashpot(Dashpot::pfc(0.3, 0.1, 0));
+        let mut w = World::<D2>::new(ContactTable::uniform(1, model));
+        w.timestep = Timestep::Auto { safety: 0.5 };
+        w.gravity = DVec2::new(0.0, -9.81);
+        w.skin = 0.002;
+        w.reorder_interval = 3;
+        let mut s = 5u64;
+        for k in 0..900 {
+            let (ix, iy) = (k % 30, k / 30);
+            let p = DVec2::new(0.012 * ix as f64 - 0.174, 0.03 + 0.012 * iy as f64);
+            let r = 0.004 + 0.0015 * lcg(&mut s);
+            let i = w.balls.add(p, r, 2600.0, 0) as usize;
+            w.balls.vel[i] = DVec2::new(lcg(&mut s) - 0.5, -1.0 - lcg(&mut s));
+            w.balls.spin[i] = 20.0 * (lcg(&mut s) - 0.5);
+        }
+        w.set_local_damping(0.1);
+        for i in (0..w.balls.len()).step_by(7) {
+            // Never y, so that no fixed disc falls through the floor, and at rest across, so
+            // that none runs into a side wall.
+            w.balls.fixity[i] = (i % 8) as u8 & !0b010;
+            w.balls.vel[i] = DVec2::new(0.0, w.balls.vel[i].y);
+        }
+        for i in (3..w.balls.len()).step_by(11) {
+            w.balls.applied_force[i] = DVec2::new(0.01, -0.002 * (i % 3) as f64);
+        }
+        w.walls
+            .push(Wall::plane("left", DVec2::new(-0.19, 0.0), DVec2::X, 0));
+        w.walls
+            .push(Wall::plane("right", DVec2::new(0.19, 0.0), -DVec2::X, 0));
+        let floor: Vec<DVec2> = (0..=16)
+            .map(|k| {
+                let x = -0.2 + 0.025 * k as f64;
+                DVec2::new(x, 0.1 * x + 0.002 * (k % 2) as f64)
+            })
+            .collect();
+        w.walls
+            .push(Wall::polyline("floor", &floor, false, 0).unwrap());
+        w.composed_law_only = plain;
+        w.track_ratios = true;
+        w
+    };
+    let state = |w: &World<D2>| {
+        let b = &w.balls;
+        let mut v = vec![w.state_hash(), w.time.to_bits(), w.steps, w.rebuilds];
+        for i in 0..b.len() {
+            for x in [b.pos[i], b.vel[i], b.disp(i)] {
+                v.extend(x.to_array().map(f64::to_bits));
+            }
+            v.push(b.spin[i].to_bits());
+        }
+        for wall in &w.walls {
+            v.extend(wall.force.to_array().map(f64::to_bits));
+        }
+        v
+    };
+    let (mut a, mut b) = (make(false), make(true));
+    for n in [1, 40, 3, 400, 1000] {
+        a.cycle(n).unwrap();
+        b.cycle(n).unwrap();
+        a.step().unwrap();
+        b.step().unwrap();
+        assert_eq!(state(&a), state(&b), "after {} steps", a.steps);
+        let (ra, rb) = (a.ratios(), b.ratios());
+        assert_eq!(
+            (ra.mean.to_bits(), ra.max.to_bits()),
+            (rb.mean.to_bits(), rb.max.to_bits())
+        );
+    }
+    let fixed = (0..a.balls.len())
+        .filter(|&i| a.balls.fixity[i] != 0)
+        .count();
+    let touching = (a.ball_contacts().hist.iter())
+        .filter(|h| h.is_active())
+        .count();
+    let on_walls = a.walls.iter().filter(|w| w.force.length() > 0.0).count();
+    assert!(
+        fixed > 50 && touching > 500 && on_walls == 3,
+        "{fixed} fixed, {touching} touching, {on_walls} walls pushed"
+    );
+}
+
 /// The specialised linear law serves wall contacts too, and balls whose candidates are all
 /// planes take a short path of their own: both give the bits of the composed law on the
 /// general path, which `composed_law_only` keeps. A side wall moves and spins, balls touch

@@ -1,0 +1,237 @@
+//! The gather ([`super::gather_block`]) for discs, each disc's 2-vectors (position,
+//! velocity, force, acceleration) held in one 128-bit register (lanes x, y), its spin and
+//! moment as scalars. The scalar loop for `D2`, compiled for AVX2, moves each component in
+//! and out of registers and through the stack (about 170 instructions per disc and cycle);
+//! here one instruction does what two did. The wall contacts are the scalar loop's, called
+//! for the discs that have some, as there; energy tracking keeps the scalar loop.
+//!
+//! Every component sees the scalar loop's IEEE operations in its order (SSE2's add, sub,
+//! mul, div, sqrt and max round as their scalar forms, nothing is fused, a norm adds x·x
+//! and y·y as glam's dot does), so the bits are the scalar loop's
+//! (`disc_gather_gives_the_plain_gathers_bits` in the verification tests; the 2D
+//! determinism tests run it too).
+
+use super::{
+    ball_wall_contacts, damped, damping_factors, BallNow, BlockArrays, GatherViews, Gathered, Kin,
+    OverlapWatch,
+};
+use crate::math::{Vector, D2};
+use glam::DVec2;
+use std::arch::x86_64::*;
+
+type V = __m128d;
+
+#[inline(always)]
+unsafe fn load2(p: *const DVec2) -> V {
+    _mm_loadu_pd(p as *const f64)
+}
+
+#[inline(always)]
+unsafe fn store2(p: *mut DVec2, v: V) {
+    _mm_storeu_pd(p as *mut f64, v)
+}
+
+#[inline(always)]
+unsafe fn to_dvec2(v: V) -> DVec2 {
+    let mut a = [0.0; 2];
+    _mm_storeu_pd(a.as_mut_ptr(), v);
+    DVec2::from_array(a)
+}
+
+/// x·x + y·y, as glam's dot.
+#[inline(always)]
+unsafe fn norm2(v: V) -> f64 {
+    let s = _mm_mul_pd(v, v);
+    _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
+}
+
+/// Cundall's local damping of each lane of f acting with velocity v, as
+/// [`super::damped`]: f · (1 − α) where f v > 0, f · (1 + α) where f v < 0, f · 1 elsewhere
+/// (`c0`, `c1`: the lanes of 1 − α and 1 + α).
+#[inline(always)]
+unsafe fn damped2(f: V, v: V, c0: V, c1: V) -> V {
+    let fv = _mm_mul_pd(f, v);
+    let zero = _mm_setzero_pd();
+    let k = _mm_blendv_pd(_mm_set1_pd(1.0), c0, _mm_cmpgt_pd(fv, zero));
+    let k = _mm_blendv_pd(k, c1, _mm_cmplt_pd(fv, zero));
+    _mm_mul_pd(f, k)
+}
+
+/// For each 2-bit fixity mask (x, y), the lanes to keep (all bits set) and to zero.
+const FREE: [[i64; 2]; 4] = [[-1, -1], [0, -1], [-1, 0], [0, 0]];
+
+/// The gather of discs `range`, as [`super::gather_block`] without energy tracking.
+///
+/// # Safety
+/// AVX2 must be present; the views' own conditions (index b belongs to this task).
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRIFT: bool>(
+    g: &GatherViews<'_, D2>,
+    range: std::ops::Range<usize>,
+) -> Gathered {
+    let (p, c, n) = (g.p, g.contacts, g.n);
+    let have_walls = g.wstart.len() == n + 1;
+    let have_ref = g.drift.1.len() == n;
+    let mut watch = OverlapWatch::default();
+    let mut bad = None;
+    // The largest squared displacement, in lane 0 (maxsd(d, m) gives m where d is NaN, as
+    // f64::max does in the scalar loop; m is never NaN).
+    let mut max_d2 = _mm_setzero_pd();
+    let (lo, len) = (range.start, range.len());
+    let ba = BlockArrays::of(g, range, DRIFT);
+    let out = c.out.as_slice();
+    assert!(ba.xstart[len] as usize <= out.len());
+    // Every per-ball array is cut to the range, so the loop's indices need no check of their
+    // own; the reference positions are there or not at all.
+    assert!(ba.damp.len() == len && ba.fixity.len() == len && ba.inertia.len() == len);
+    assert!(ba.applied.len() == len && ba.radius.len() == len && ba.mass.len() == len);
+    assert!(ba.material.len() == len && ba.xstart.len() == len + 1);
+    assert!(!have_walls || ba.wstart.len() == len + 1);
+    assert!(!(DRIFT && have_ref) || ba.refp.len() == len);
+    // Only the gather for spheres defers (`Mirrors::defer`).
+    assert!(!g.defer);
+    let gravity = load2(&p.gravity);
+    let kick = _mm_set1_pd(p.kick);
+    let (dt, h) = (_mm_set1_pd(g.drift.0), _mm_set1_pd(0.5 * g.drift.0));
+    for o in 0..len {
+        let b = lo + o;
+        // SAFETY (all accesses through the views): index b belongs to this task.
+        // As the scalar loop: with `COMMIT`, the ball arrays take the drift the copies hold.
+        let (x, v, w, r, mb, mat) = if COMMIT {
+            let (xp, r) = *g.xr.get(b);
+            let kp = g.kin.get(b) as *const Kin<D2> as *const f64;
+            // The record: (vx, vy), spin, mass, material word.
+            let (x, v, w) = (load2(&xp), _mm_load_pd(kp), *kp.add(2));
+            store2(g.pos.get(b), x);
+            if DRIFT {
+                store2(g.vel.get(b), v);
+                *g.spin.get(b) = w;
+            }
+            let k = &*g.kin.get(b);
+            (x, v, w, r, k.mass, k.material as u16)
+        } else {
+            let (x, v, w) = (load2(g.pos.get(b)), load2(g.vel.get(b)), *g.spin.get(b));
+            (x, v, w, ba.radius[o], ba.mass[o], ba.material[o])
+        };
+        let mut f = load2(g.force.get(b));
+        let mut m = *g.moment.get(b);
+        let mut mag = if MAG { *g.mag.get(b) } else { 0.0 };
+        // Shares from pairs whose first ball lies in an earlier block, in pair order.
+        for q in ba.xstart[o] as usize..ba.xstart[o + 1] as usize {
+            // SAFETY: q < ba.xstart[len] <= out.len() (asserted above; xstart rises).
+            let s = out.get_unchecked(q);
+            let sf = load2(&s.f);
+            f = _mm_add_pd(f, sf);
+            m += s.tj;
+            if MAG {
+                mag += norm2(sf).sqrt();
+            }
+        }
+        if have_walls {
+            let (s, e) = (ba.wstart[o] as usize, ba.wstart[o + 1] as usize);
+            if e > s && g.replay {
+                // SAFETY: ball b owns slot s.
+                let (fw, mw, mag_after) = *g.wall_sums.get(s);
+                f = _mm_add_pd(f, load2(&fw));
+                m += mw;
+                if MAG {
+                    mag = mag_after;
+                }
+            } else if e > s {
+                // The scalar loop's wall contacts. SAFETY: ball b owns entries s..e.
+                let ents = g.walls_of.range(s, e);
+                let ball = BallNow {
+                    x: to_dvec2(x),
+                    r,
+                    m: mb,
+                    v: to_dvec2(v),
+                    w,
+                    mat,
+                };
+                let mut en = [0.0; 4];
+                let (fw, mw) = ball_wall_contacts(b, &ball, g.walls, ents, p, &mut watch, &mut en);
+                f = _mm_add_pd(f, load2(&fw));
+                m += mw;
+                if MAG {
+                    for q in ents.iter() {
+                        mag += q.force.norm();
+                    }
+                }
+                if DRIFT {
+                    // SAFETY: ball b owns slot s.
+                    *g.wall_sums.get(s) = (fw, mw, mag);
+                }
+            }
+        }
+        let fg = _mm_add_pd(_mm_mul_pd(gravity, _mm_set1_pd(mb)), load2(&ba.applied[o]));
+        f = _mm_add_pd(f, fg);
+        if MAG {
+            mag += norm2(fg).sqrt();
+        }
+        if !DRIFT {
+            store2(g.force.get(b), f);
+            *g.moment.get(b) = m;
+            if MAG {
+                *g.mag.get(b) = mag;
+            }
+        }
+        // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
+        let alpha = ba.damp[o];
+        let fix = ba.fixity[o];
+        let (mut fd, mut md) = (f, m);
+        if alpha > 0.0 {
+            let (c0, c1) = (_mm_set1_pd(1.0 - alpha), _mm_set1_pd(1.0 + alpha));
+            fd = damped2(f, v, c0, c1);
+            md = damped(m, w, damping_factors(alpha));
+        }
+        let mut a = _mm_div_pd(fd, _mm_set1_pd(mb));
+        let mut aw = md / ba.inertia[o];
+        if fix != 0 {
+            let keep = _mm_loadu_si128(FREE[(fix & 3) as usize].as_ptr() as *const __m128i);
+            a = _mm_and_pd(a, _mm_castsi128_pd(keep));
+            if fix & 4 != 0 {
+                aw = 0.0;
+            }
+        }
+        let (vn, wn) = if p.kick != 0.0 {
+            (_mm_add_pd(v, _mm_mul_pd(a, kick)), w + aw * p.kick)
+        } else {
+            (v, w)
+        };
+        if !DRIFT {
+            store2(g.acc.get(b), a);
+            *g.ang_acc.get(b) = aw;
+            store2(g.vel.get(b), vn);
+            *g.spin.get(b) = wn;
+        }
+        // Finite when x − x is 0 in every lane (NaN otherwise).
+        if bad.is_none() {
+            let t = _mm_add_pd(_mm_sub_pd(x, x), _mm_sub_pd(vn, vn));
+            let t = _mm_add_sd(t, _mm_set_sd(wn - wn));
+            if _mm_movemask_pd(_mm_cmpunord_pd(t, t)) != 0 {
+                bad = Some(b);
+            }
+        }
+        if DRIFT {
+            // The next cycle's first half kick and drift, into the copies only.
+            let vh = _mm_add_pd(vn, _mm_mul_pd(a, h));
+            let wh = wn + aw * (0.5 * g.drift.0);
+            let xn = _mm_add_pd(x, _mm_mul_pd(vh, dt));
+            let xp = g.xr.get(b) as *mut (DVec2, f64) as *mut f64;
+            _mm_storeu_pd(xp, xn);
+            *xp.add(2) = r;
+            *g.kin.get(b) = Kin::new(to_dvec2(vh), wh, mb, mat);
+            if have_ref {
+                let d2 = norm2(_mm_sub_pd(xn, load2(&ba.refp[o])));
+                max_d2 = _mm_max_sd(_mm_set_sd(d2), max_d2);
+            }
+        }
+    }
+    Gathered {
+        watch,
+        bad,
+        max_d2: _mm_cvtsd_f64(max_d2),
+        bounded: false,
+        max_v2: 0.0,
+    }
+}
