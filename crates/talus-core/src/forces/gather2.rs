@@ -207,7 +207,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         // Finite when x − x is 0 in every lane (NaN otherwise).
         if bad.is_none() {
             let t = _mm_add_pd(_mm_sub_pd(x, x), _mm_sub_pd(vn, vn));
-            let t = _mm_add_sd(t, _mm_set_sd(wn - wn));
+            let ws = _mm_set_sd(wn);
+            let t = _mm_add_sd(t, _mm_sub_sd(ws, ws));
             if _mm_movemask_pd(_mm_cmpunord_pd(t, t)) != 0 {
                 bad = Some(b);
             }
