@@ -1262,6 +1262,13 @@ pub(crate) fn sphere_gather<D: Dim>(p: &ForceParams<D>) -> bool {
     }
 }
 
+/// Whether [`gather`] runs a loop in vector registers, for spheres ([`gather3`]) or discs
+/// ([`gather2`]): then the pair pass runs the wall contacts ([`WallPass`]), and the gather
+/// may defer ([`Mirrors::defer`]).
+pub(crate) fn vector_gather<D: Dim>(p: &ForceParams<D>) -> bool {
+    sphere_gather(p) || disc_gather(p)
+}
+
 /// Whether [`gather`] runs the loop for discs in SSE registers ([`gather2`]).
 fn disc_gather<D: Dim>(p: &ForceParams<D>) -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -1856,13 +1863,13 @@ pub(crate) fn gather<D: Dim>(
         unused,
     } = mirrors;
     let fused = commit || drift.is_some();
-    let spheres = sphere_gather(p);
+    let (spheres, discs) = (sphere_gather(p), disc_gather(p));
     assert!(!fused || (xr.len() == n && kin.len() == n));
     assert!(!replay || (!fused && wall_sums.len() == wc.entries.len()));
-    // The loop for spheres takes its wall sums from the wall pass ([`WallPass`]), and only
-    // it defers.
-    assert!(!spheres || wall_sums.len() == wc.entries.len());
-    assert!(!defer || (spheres && commit && drift.is_some()));
+    // The loops in vector registers take their wall sums from the wall pass ([`WallPass`]),
+    // and only they defer.
+    assert!(!(spheres || discs) || wall_sums.len() == wc.entries.len());
+    assert!(!defer || ((spheres || discs) && commit && drift.is_some()));
     if drift.is_some() {
         wall_sums.resize(wc.entries.len(), (D::Vector::ZERO, D::Ang::ZERO, 0.0));
     }
@@ -1905,7 +1912,6 @@ pub(crate) fn gather<D: Dim>(
     };
     // Each combination of switches gets its own loop, without per-ball tests of them.
     let (c, d) = (commit, drift.is_some());
-    let discs = disc_gather(p);
     let run = match (p.energy, p.magnitudes) {
         (false, false) => gather_loop::<D, false, false>(c, d, spheres, discs),
         (false, true) => gather_loop::<D, false, true>(c, d, spheres, discs),

@@ -16,7 +16,7 @@ use crate::contact::law::{tangent_stiffness, ContactHistory};
 use crate::contact::{ContactTable, DashpotCoefficients};
 use crate::detect::{BallContacts, WallContacts};
 use crate::forces::{
-    gather, pair_pass, sphere_gather, within_bound, ForceParams, Mirrors, BOUND, TINY,
+    gather, pair_pass, vector_gather, within_bound, ForceParams, Mirrors, BOUND, TINY,
 };
 use crate::math::{det_sum, Dim, Vector};
 use crate::travel::Travel;
@@ -448,8 +448,10 @@ impl<D: Dim> World<D> {
             kick,
             plain_gather: self.composed_law_only,
         };
-        let spheres = sphere_gather(&params);
-        let walls = spheres.then_some((
+        // The gathers in vector registers (spheres, discs) take their wall contacts from
+        // the pair pass's wall pass.
+        let vector = vector_gather(&params);
+        let walls = vector.then_some((
             &mut self.wall_contacts,
             &self.walls[..],
             &mut self.wall_sums,
@@ -477,7 +479,7 @@ impl<D: Dim> World<D> {
         let t1 = Instant::now();
         let limit = self.max_overlap_ratio;
         let (w1, shares_bounded) = (pass.found.watch, pass.found.bounded);
-        // The gather for spheres takes its wall contacts from the pair pass's wall pass.
+        // The gathers in vector registers take their wall contacts from the wall pass.
         let (w_walls, walls_bounded) = (pass.found.wall_watch, pass.found.walls_bounded);
         let commit = std::mem::take(&mut self.pending);
         // A fused gather that cannot end in error need not leave the ball arrays as an error
@@ -486,7 +488,7 @@ impl<D: Dim> World<D> {
         // the constant numbers that the last gather measured).
         let defer = fuse
             && commit
-            && spheres
+            && vector
             && std::mem::take(&mut self.pending_bounded)
             && shares_bounded
             && walls_bounded
@@ -495,10 +497,10 @@ impl<D: Dim> World<D> {
             && self.constants_bounded
             && within_bound(self.gravity)
             && (0.0..=BOUND).contains(&self.dt);
-        // The gather for spheres measures the next drift's displacement only when the travel
+        // A gather in vector registers measures the next drift's displacement only when the travel
         // bound may reach half the skin by then (see `crate::travel`); otherwise it measures
         // the drift's speed, which extends the bound.
-        let measure = !spheres || self.beyond_skin(self.travel.predicted());
+        let measure = !vector || self.beyond_skin(self.travel.predicted());
         let refp: &[D::Vector] = if measure { &self.ref_pos } else { &[] };
         let mirrors = Mirrors {
             xr: &mut self.xr,
@@ -526,8 +528,8 @@ impl<D: Dim> World<D> {
         } else {
             Moved::Bound(self.travel.after_drift(got.max_v2, self.dt))
         };
-        // The gather for spheres took its wall contacts from the wall pass.
-        let w2 = if spheres { w_walls } else { got.watch };
+        // A gather in vector registers took its wall contacts from the wall pass.
+        let w2 = if vector { w_walls } else { got.watch };
         // The copies now hold the next drift (taken up only if this cycle ends without
         // error), or this cycle's state, which a later rebuild or an outside change may
         // make stale.

@@ -1,9 +1,12 @@
 //! The gather ([`super::gather_block`]) for discs, each disc's 2-vectors (position,
 //! velocity, force, acceleration) held in one 128-bit register (lanes x, y), its spin and
-//! moment as scalars. The scalar loop for `D2`, compiled for AVX2, moves each component in
-//! and out of registers and through the stack (about 170 instructions per disc and cycle);
-//! here one instruction does what two did. The wall contacts are the scalar loop's, called
-//! for the discs that have some, as there; energy tracking keeps the scalar loop.
+//! moment as scalars: the 2D form of [`super::gather3`]. The scalar loop for `D2`, compiled
+//! for AVX2, moves each component in and out of registers and through the stack (about 170
+//! instructions per disc and cycle). As the gather for spheres, it takes its wall contacts
+//! from [`super::WallPass`] (run by the pair pass), reads none of the constants that every
+//! disc has neutral ([`super::Unused`]), and measures the drift it does for the next
+//! gather's promise (see [`super::BOUND`] and [`super::Mirrors::defer`]), so that it may
+//! leave the ball arrays behind; energy tracking keeps the scalar loop.
 //!
 //! Every component sees the scalar loop's IEEE operations in its order (SSE2's add, sub,
 //! mul, div, sqrt and max round as their scalar forms, nothing is fused, a norm adds x·x
@@ -12,8 +15,7 @@
 //! determinism tests run it too).
 
 use super::{
-    ball_wall_contacts, damped, damping_factors, BallNow, BlockArrays, GatherViews, Gathered, Kin,
-    OverlapWatch,
+    damped, damping_factors, BlockArrays, GatherViews, Gathered, Kin, OverlapWatch, BOUND,
 };
 use crate::math::{Vector, D2};
 use glam::DVec2;
@@ -32,10 +34,8 @@ unsafe fn store2(p: *mut DVec2, v: V) {
 }
 
 #[inline(always)]
-unsafe fn to_dvec2(v: V) -> DVec2 {
-    let mut a = [0.0; 2];
-    _mm_storeu_pd(a.as_mut_ptr(), v);
-    DVec2::from_array(a)
+unsafe fn abs2(v: V) -> V {
+    _mm_andnot_pd(_mm_set1_pd(-0.0), v)
 }
 
 /// x·x + y·y, as glam's dot.
@@ -72,11 +72,16 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     let (p, c, n) = (g.p, g.contacts, g.n);
     let have_walls = g.wstart.len() == n + 1;
     let have_ref = g.drift.1.len() == n;
-    let mut watch = OverlapWatch::default();
+    // The wall overlaps are the wall pass's.
+    let watch = OverlapWatch::default();
     let mut bad = None;
     // The largest squared displacement, in lane 0 (maxsd(d, m) gives m where d is NaN, as
-    // f64::max does in the scalar loop; m is never NaN).
+    // f64::max does in the scalar loop; m is never NaN), and likewise the largest squared
+    // half-step velocity of the drift (for the travel bound).
     let mut max_d2 = _mm_setzero_pd();
+    let mut max_v2 = _mm_setzero_pd();
+    let mut large_lanes = 0;
+    let bound = _mm_set1_pd(BOUND);
     let (lo, len) = (range.start, range.len());
     let ba = BlockArrays::of(g, range, DRIFT);
     let out = c.out.as_slice();
@@ -88,8 +93,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     assert!(ba.material.len() == len && ba.xstart.len() == len + 1);
     assert!(!have_walls || ba.wstart.len() == len + 1);
     assert!(!(DRIFT && have_ref) || ba.refp.len() == len);
-    // Only the gather for spheres defers (`Mirrors::defer`).
-    assert!(!g.defer);
+    // A deferring gather cannot end in error (`Mirrors::defer`), so it skips the finite test.
+    let test_finite = !(DRIFT && g.defer);
     let gravity = load2(&p.gravity);
     let kick = _mm_set1_pd(p.kick);
     let (dt, h) = (_mm_set1_pd(g.drift.0), _mm_set1_pd(0.5 * g.drift.0));
@@ -97,21 +102,22 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         let b = lo + o;
         // SAFETY (all accesses through the views): index b belongs to this task.
         // As the scalar loop: with `COMMIT`, the ball arrays take the drift the copies hold.
-        let (x, v, w, r, mb, mat) = if COMMIT {
+        let (x, v, w, r, mb) = if COMMIT {
             let (xp, r) = *g.xr.get(b);
             let kp = g.kin.get(b) as *const Kin<D2> as *const f64;
             // The record: (vx, vy), spin, mass, material word.
-            let (x, v, w) = (load2(&xp), _mm_load_pd(kp), *kp.add(2));
-            store2(g.pos.get(b), x);
-            if DRIFT {
+            let (x, v, w, mb) = (load2(&xp), _mm_load_pd(kp), *kp.add(2), *kp.add(3));
+            if !(DRIFT && g.defer) {
+                store2(g.pos.get(b), x);
+            }
+            if DRIFT && !g.defer {
                 store2(g.vel.get(b), v);
                 *g.spin.get(b) = w;
             }
-            let k = &*g.kin.get(b);
-            (x, v, w, r, k.mass, k.material as u16)
+            (x, v, w, r, mb)
         } else {
             let (x, v, w) = (load2(g.pos.get(b)), load2(g.vel.get(b)), *g.spin.get(b));
-            (x, v, w, ba.radius[o], ba.mass[o], ba.material[o])
+            (x, v, w, ba.radius[o], ba.mass[o])
         };
         let mut f = load2(g.force.get(b));
         let mut m = *g.moment.get(b);
@@ -128,42 +134,26 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         if have_walls {
+            // The wall sums of the wall pass, then the entries' magnitudes, as the plain loop
+            // adds them.
             let (s, e) = (ba.wstart[o] as usize, ba.wstart[o + 1] as usize);
-            if e > s && g.replay {
-                // SAFETY: ball b owns slot s.
-                let (fw, mw, mag_after) = *g.wall_sums.get(s);
+            if e > s {
+                let (fw, mw, _) = *g.wall_sums.get(s);
                 f = _mm_add_pd(f, load2(&fw));
                 m += mw;
                 if MAG {
-                    mag = mag_after;
-                }
-            } else if e > s {
-                // The scalar loop's wall contacts. SAFETY: ball b owns entries s..e.
-                let ents = g.walls_of.range(s, e);
-                let ball = BallNow {
-                    x: to_dvec2(x),
-                    r,
-                    m: mb,
-                    v: to_dvec2(v),
-                    w,
-                    mat,
-                };
-                let mut en = [0.0; 4];
-                let (fw, mw) = ball_wall_contacts(b, &ball, g.walls, ents, p, &mut watch, &mut en);
-                f = _mm_add_pd(f, load2(&fw));
-                m += mw;
-                if MAG {
-                    for q in ents.iter() {
+                    for q in g.walls_of.range(s, e).iter() {
                         mag += q.force.norm();
                     }
                 }
-                if DRIFT {
-                    // SAFETY: ball b owns slot s.
-                    *g.wall_sums.get(s) = (fw, mw, mag);
-                }
             }
         }
-        let fg = _mm_add_pd(_mm_mul_pd(gravity, _mm_set1_pd(mb)), load2(&ba.applied[o]));
+        let applied = if g.unused.applied {
+            _mm_setzero_pd()
+        } else {
+            load2(&ba.applied[o])
+        };
+        let fg = _mm_add_pd(_mm_mul_pd(gravity, _mm_set1_pd(mb)), applied);
         f = _mm_add_pd(f, fg);
         if MAG {
             mag += norm2(fg).sqrt();
@@ -176,8 +166,8 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = ba.damp[o];
-        let fix = ba.fixity[o];
+        let alpha = if g.unused.damping { 0.0 } else { ba.damp[o] };
+        let fix = if g.unused.fixity { 0 } else { ba.fixity[o] };
         let (mut fd, mut md) = (f, m);
         if alpha > 0.0 {
             let (c0, c1) = (_mm_set1_pd(1.0 - alpha), _mm_set1_pd(1.0 + alpha));
@@ -185,7 +175,12 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             md = damped(m, w, damping_factors(alpha));
         }
         let mut a = _mm_div_pd(fd, _mm_set1_pd(mb));
-        let mut aw = md / ba.inertia[o];
+        let inertia = if g.unused.solid_inertia {
+            <D2 as crate::math::Dim>::INERTIA_FACTOR * mb * r * r
+        } else {
+            ba.inertia[o]
+        };
+        let mut aw = md / inertia;
         if fix != 0 {
             let keep = _mm_loadu_si128(FREE[(fix & 3) as usize].as_ptr() as *const __m128i);
             a = _mm_and_pd(a, _mm_castsi128_pd(keep));
@@ -205,7 +200,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             *g.spin.get(b) = wn;
         }
         // Finite when x − x is 0 in every lane (NaN otherwise).
-        if bad.is_none() {
+        if test_finite && bad.is_none() {
             let t = _mm_add_pd(_mm_sub_pd(x, x), _mm_sub_pd(vn, vn));
             let ws = _mm_set_sd(wn);
             let t = _mm_add_sd(t, _mm_sub_sd(ws, ws));
@@ -221,18 +216,33 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             let xp = g.xr.get(b) as *mut (DVec2, f64) as *mut f64;
             _mm_storeu_pd(xp, xn);
             *xp.add(2) = r;
-            *g.kin.get(b) = Kin::new(to_dvec2(vh), wh, mb, mat);
+            // The record: vh, wh and the mass; the material word is there already (the
+            // copies were made with it, and only a rebuild changes it).
+            let kp = g.kin.get(b) as *mut Kin<D2> as *mut f64;
+            _mm_store_pd(kp, vh);
+            *kp.add(2) = wh;
+            *kp.add(3) = mb;
+            if !COMMIT {
+                g.kin.get(b).material = ba.material[o] as u32;
+            }
+            // The displacement where it is measured, else the speed that extends its bound.
             if have_ref {
                 let d2 = norm2(_mm_sub_pd(xn, load2(&ba.refp[o])));
                 max_d2 = _mm_max_sd(_mm_set_sd(d2), max_d2);
+            } else {
+                max_v2 = _mm_max_sd(_mm_set_sd(norm2(vh)), max_v2);
             }
+            // What the next gather's promise needs of this disc (see `BOUND`). (A sum, not a
+            // maximum, so that a NaN carries over.)
+            let large = _mm_add_pd(_mm_add_pd(abs2(xn), abs2(vh)), _mm_set1_pd(wh.abs()));
+            large_lanes |= _mm_movemask_pd(_mm_cmpnle_pd(large, bound));
         }
     }
     Gathered {
         watch,
         bad,
         max_d2: _mm_cvtsd_f64(max_d2),
-        bounded: false,
-        max_v2: 0.0,
+        bounded: large_lanes == 0,
+        max_v2: _mm_cvtsd_f64(max_v2),
     }
 }

@@ -611,6 +611,90 @@ fn sphere_gather_gives_the_plain_gathers_bits() {
     );
 }
 
+/// The bits of everything a cycle leaves in the disc arrays and the counters, and the wall
+/// reactions.
+fn disc_state(w: &World<D2>) -> Vec<u64> {
+    let b = &w.balls;
+    let mut v = vec![w.state_hash(), w.time.to_bits(), w.steps, w.rebuilds];
+    for i in 0..b.len() {
+        for x in [b.pos[i], b.vel[i], b.disp(i)] {
+            v.extend(x.to_array().map(f64::to_bits));
+        }
+        v.push(b.spin[i].to_bits());
+    }
+    for wall in &w.walls {
+        v.extend(wall.force.to_array().map(f64::to_bits));
+    }
+    v
+}
+
+/// As [`cycle_stops_on_a_blow_up_where_step_does`], for discs (whose gather in vector
+/// registers defers and takes its wall contacts from the wall pass too): a stack of discs
+/// overlapping each other too far, and discs spread out overlapping the floor too far, with
+/// energy tracking and without it, stop at the step and with the arrays that `step` gives.
+/// (Springs 75 times the 3D test's, as a disc of unit thickness is 75 times a sphere's mass:
+/// the timestep is then as far past the critical one.)
+#[test]
+fn cycle_stops_on_a_blow_up_where_step_does_in_2d() {
+    for (spread, with, energy) in [
+        (false, "another ball", false),
+        (true, "a wall", true),
+        (true, "a wall", false),
+    ] {
+        let make = || {
+            let mut w = World::<D2>::new(ContactTable::uniform(
+                1,
+                ContactModel::linear(7.85e7, 7.85e7, 0.5),
+            ));
+            w.timestep = Timestep::Fixed(2.0e-4);
+            w.gravity = DVec2::new(0.0, -9.81);
+            w.track_energy = energy;
+            w.walls.push(Wall::plane("floor", DVec2::ZERO, DVec2::Y, 0));
+            for k in 0..40 {
+                let (p, v) = if spread {
+                    let p = DVec2::new(0.03 * k as f64, 0.0101 + 0.0005 * k as f64);
+                    (p, DVec2::new(0.1, -1.0 - 0.1 * k as f64))
+                } else {
+                    (
+                        DVec2::new(0.0, 0.0101 + 0.0201 * k as f64),
+                        DVec2::new(0.0, -2.0),
+                    )
+                };
+                let i = w.balls.add(p, 0.01, 2500.0, 0) as usize;
+                w.balls.vel[i] = v;
+            }
+            w
+        };
+        let mut a = make();
+        let ea = a.cycle(100_000).unwrap_err();
+        let mut b = make();
+        let eb = loop {
+            if let Err(e) = b.step() {
+                break e;
+            }
+        };
+        assert_eq!(ea.to_string(), eb.to_string());
+        assert!(ea.to_string().contains(with), "{ea}");
+        assert!(
+            a.steps > 2,
+            "the blow-up should come after a few cycles: {}",
+            a.steps
+        );
+        assert_eq!(disc_state(&a), disc_state(&b));
+        for w in [&mut a, &mut b] {
+            w.max_overlap_ratio = 10.0;
+        }
+        let ga = a.cycle(3).map_err(|e| e.to_string());
+        let gb = (0..3).try_for_each(|_| b.step()).map_err(|e| e.to_string());
+        assert_eq!(ga, gb);
+        assert_eq!(
+            disc_state(&a),
+            disc_state(&b),
+            "cycles after the error ({with})"
+        );
+    }
+}
+
 /// The gather for discs in SSE registers gives the plain gather's bits: 900 polydisperse
 /// discs falling into a box of two side planes over a tilted polyline floor, with local
 /// damping, discs fixed in some degrees of freedom (x, y, spin), applied forces, force
@@ -661,20 +745,7 @@ fn disc_gather_gives_the_plain_gathers_bits() {
         w.track_ratios = true;
         w
     };
-    let state = |w: &World<D2>| {
-        let b = &w.balls;
-        let mut v = vec![w.state_hash(), w.time.to_bits(), w.steps, w.rebuilds];
-        for i in 0..b.len() {
-            for x in [b.pos[i], b.vel[i], b.disp(i)] {
-                v.extend(x.to_array().map(f64::to_bits));
-            }
-            v.push(b.spin[i].to_bits());
-        }
-        for wall in &w.walls {
-            v.extend(wall.force.to_array().map(f64::to_bits));
-        }
-        v
-    };
+    let state = disc_state;
     let (mut a, mut b) = (make(false), make(true));
     for n in [1, 40, 3, 400, 1000] {
         a.cycle(n).unwrap();
