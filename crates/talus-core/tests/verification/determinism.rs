@@ -440,7 +440,7 @@ fn cycle_gives_the_bits_of_repeated_steps() {
 
 /// Two runs of a world that blows up, one through `cycle`, one through `step`, each to its
 /// error, which must read the same; returns both worlds and the error.
-fn fail_both(make: impl Fn() -> World<D3>) -> (World<D3>, World<D3>, StepError) {
+fn fail_both<D: Dim>(make: impl Fn() -> World<D>) -> (World<D>, World<D>, StepError) {
     let mut a = make();
     let ea = a.cycle(100_000).unwrap_err();
     let mut b = make();
@@ -451,6 +451,37 @@ fn fail_both(make: impl Fn() -> World<D3>) -> (World<D3>, World<D3>, StepError) 
     };
     assert_eq!(ea.to_string(), eb.to_string());
     (a, b, ea)
+}
+
+/// `make`'s world blows up (overlapping `with`) after a few cycles at the same step, with the
+/// same `state`, through `cycle` as through `step`; and the state behind the error is whole
+/// (accelerations, summed forces): cycles that go on from it, past the overlap limit, keep
+/// the bits of steps.
+fn stops_where_step_does<D: Dim>(
+    make: impl Fn() -> World<D>,
+    with: &str,
+    state: fn(&World<D>) -> Vec<u64>,
+) {
+    let (mut a, mut b, ea) = fail_both(make);
+    assert!(ea.to_string().contains(with), "{ea}");
+    assert!(
+        a.steps > 2,
+        "the blow-up should come after a few cycles: {}",
+        a.steps
+    );
+    assert_eq!(state(&a), state(&b));
+    let (ra, rb) = (a.ratios(), b.ratios());
+    assert_eq!(
+        (ra.mean.to_bits(), ra.max.to_bits()),
+        (rb.mean.to_bits(), rb.max.to_bits())
+    );
+    for w in [&mut a, &mut b] {
+        w.max_overlap_ratio = 10.0;
+    }
+    let ga = a.cycle(3).map_err(|e| e.to_string());
+    let gb = (0..3).try_for_each(|_| b.step()).map_err(|e| e.to_string());
+    assert_eq!(ga, gb);
+    assert_eq!(state(&a), state(&b), "cycles after the error ({with})");
 }
 
 /// A run that blows up inside `cycle` stops at the same step, with the same ball arrays, as
@@ -486,32 +517,7 @@ fn cycle_stops_on_a_blow_up_where_step_does() {
             }
             w
         };
-        let (mut a, mut b, ea) = fail_both(make);
-        assert!(ea.to_string().contains(with), "{ea}");
-        assert!(
-            a.steps > 2,
-            "the blow-up should come after a few cycles: {}",
-            a.steps
-        );
-        assert_eq!(full_state(&a), full_state(&b));
-        // The state behind the error is whole (accelerations, summed forces): cycles that go
-        // on from it, past the overlap limit, keep the bits of steps.
-        let (ra, rb) = (a.ratios(), b.ratios());
-        assert_eq!(
-            (ra.mean.to_bits(), ra.max.to_bits()),
-            (rb.mean.to_bits(), rb.max.to_bits())
-        );
-        for w in [&mut a, &mut b] {
-            w.max_overlap_ratio = 10.0;
-        }
-        let ga = a.cycle(3).map_err(|e| e.to_string());
-        let gb = (0..3).try_for_each(|_| b.step()).map_err(|e| e.to_string());
-        assert_eq!(ga, gb);
-        assert_eq!(
-            full_state(&a),
-            full_state(&b),
-            "cycles after the error ({with})"
-        );
+        stops_where_step_does(make, with, full_state);
     }
 }
 
@@ -665,33 +671,7 @@ fn cycle_stops_on_a_blow_up_where_step_does_in_2d() {
             }
             w
         };
-        let mut a = make();
-        let ea = a.cycle(100_000).unwrap_err();
-        let mut b = make();
-        let eb = loop {
-            if let Err(e) = b.step() {
-                break e;
-            }
-        };
-        assert_eq!(ea.to_string(), eb.to_string());
-        assert!(ea.to_string().contains(with), "{ea}");
-        assert!(
-            a.steps > 2,
-            "the blow-up should come after a few cycles: {}",
-            a.steps
-        );
-        assert_eq!(disc_state(&a), disc_state(&b));
-        for w in [&mut a, &mut b] {
-            w.max_overlap_ratio = 10.0;
-        }
-        let ga = a.cycle(3).map_err(|e| e.to_string());
-        let gb = (0..3).try_for_each(|_| b.step()).map_err(|e| e.to_string());
-        assert_eq!(ga, gb);
-        assert_eq!(
-            disc_state(&a),
-            disc_state(&b),
-            "cycles after the error ({with})"
-        );
+        stops_where_step_does(make, with, disc_state);
     }
 }
 
