@@ -231,14 +231,15 @@ pub(crate) fn pair_pass<D: Dim>(
         walls: wall_pass.as_ref(),
         p,
     };
-    // The kernel serves rolling resistance too (its table holds it); the scalar law and the
+    // The kernels (spheres, discs) serve rolling resistance too (its table holds it); the scalar law and the
     // wall passes do not, so their table (`fast`) refuses it.
     #[cfg(target_arch = "x86_64")]
     let rolling = if fast.is_none()
         && !general
         && !p.energy
         && bonds.is_empty()
-        && std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
+        && (std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D3>()
+            || std::any::TypeId::of::<D>() == std::any::TypeId::of::<crate::math::D2>())
         && simd::available()
     {
         LinearTable::with_rolling(p.models)
@@ -267,8 +268,7 @@ pub(crate) fn pair_pass<D: Dim>(
                     simd::block_pass::<false>(v3, &st, dt, schedule)
                 }
             } else {
-                // SAFETY: D is D2 (checked above), so the views have D2's types. (Its
-                // table has no rolling resistance: `rolling` is made for D3 alone.)
+                // SAFETY: D is D2 (checked above), so the views have D2's types.
                 let v2 = unsafe { &*(&v as *const Views<D> as *const Views<crate::math::D2>) };
                 if p.magnitudes {
                     simd::discs::block_pass::<true>(v2, &st, dt, schedule)

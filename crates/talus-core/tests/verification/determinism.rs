@@ -271,17 +271,22 @@ fn rolling_resistance_in_the_kernel_gives_the_composed_laws_bits() {
 /// The kernel for discs gives the composed law's bits, and 1 and 2 threads agree: a 2D
 /// column of 2600 discs, 40 wide (four force blocks, so pairs cross block boundaries),
 /// collapsing between side walls on a floor with linear springs, Coulomb friction and
-/// dashpots by ratio; the state hash and every pair's flags (sliding included) compared.
+/// dashpots by ratio, without and with rolling resistance; the state hash, every pair's
+/// flags (sliding and rolling slip included) and rolling moments compared.
 #[test]
 fn kernel_for_discs_gives_the_composed_laws_bits() {
-    let run = |threads: usize, composed: bool| {
+    use contact::law::{ACTIVE, ROLL_SLIP, SLIDING};
+    let run = |threads: usize, composed: bool, rolling: f64| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let model =
+            let mut model =
                 ContactModel::linear(2.0e6, 1.0e6, 0.5).with_dashpot(Dashpot::pfc(0.3, 0.1, 0));
+            if rolling > 0.0 {
+                model = model.with_rolling(rolling);
+            }
             let mut w = World::<D2>::new(ContactTable::uniform(1, model));
             w.timestep = Timestep::Auto { safety: 0.5 };
             w.gravity = DVec2::new(0.0, -9.81);
@@ -309,32 +314,45 @@ fn kernel_for_discs_gives_the_composed_laws_bits() {
                 c.cross_block_pairs()
             );
             let flags: Vec<u8> = c.hist.iter().map(|h| h.flags).collect();
-            (w.state_hash(), flags)
+            let moments: Vec<u64> = if rolling > 0.0 {
+                (0..c.len()).map(|k| c.extra_at(k).mr.to_bits()).collect()
+            } else {
+                Vec::new()
+            };
+            (w.state_hash(), flags, moments)
         })
     };
-    let a = run(1, false);
-    let touching =
-        a.1.iter()
-            .filter(|f| **f & contact::law::ACTIVE != 0)
-            .count();
-    let sliding = (a.1.iter())
-        .filter(|f| **f & contact::law::SLIDING != 0)
-        .count();
-    assert!(
-        touching > 2000 && sliding > 5,
-        "the column must be in contact, some of it sliding: {touching} touching, {sliding} sliding"
-    );
-    let c = run(1, true);
-    assert!(a.0 == c.0, "kernel and composed law: states differ");
-    assert!(a.1 == c.1, "kernel and composed law: flags differ");
-    assert!(
-        run(2, false) == a,
-        "kernel for discs: 1 and 2 threads differ"
-    );
-    assert!(
-        run(2, true) == c,
-        "composed law in 2D: 1 and 2 threads differ"
-    );
+    for rolling in [0.0, 0.05] {
+        let a = run(1, false, rolling);
+        let count = |bit: u8| a.1.iter().filter(|f| **f & bit != 0).count();
+        let (touching, sliding, roll_slip) = (count(ACTIVE), count(SLIDING), count(ROLL_SLIP));
+        assert!(
+            touching > 2000 && sliding > 5 && (rolling == 0.0 || roll_slip > 5),
+            "the column must be in contact, some of it sliding (and slipping in rolling): \
+             {touching} touching, {sliding} sliding, {roll_slip} slipping in rolling"
+        );
+        let c = run(1, true, rolling);
+        assert!(
+            a.0 == c.0,
+            "kernel and composed law: states differ (μ_r {rolling})"
+        );
+        assert!(
+            a.1 == c.1,
+            "kernel and composed law: flags differ (μ_r {rolling})"
+        );
+        assert!(
+            a.2 == c.2,
+            "kernel and composed law: moments differ (μ_r {rolling})"
+        );
+        assert!(
+            run(2, false, rolling) == a,
+            "kernel for discs: 1 and 2 threads differ"
+        );
+        assert!(
+            run(2, true, rolling) == c,
+            "composed law in 2D: 1 and 2 threads differ"
+        );
+    }
 }
 
 /// The bits of everything a cycle leaves in the ball arrays, the counters and the ledger.

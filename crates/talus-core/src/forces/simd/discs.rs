@@ -7,15 +7,16 @@
 //! by division by the distance, `D2::follow_plane`'s turn of the shear force into the new
 //! tangent, the law, the torques about the disc's axis), nothing fused, so a run gives the
 //! same bits with or without it (`kernel_for_discs_is_bit_identical_to_scalar_law` below, and
-//! whole runs against the composed law in the verification tests). Discs have no rolling
-//! resistance here: a table with it takes the composed law.
+//! whole runs against the composed law in the verification tests). With rolling resistance
+//! (`rrlinear`) the lanes read and write the scalar rolling moment in each pair's cold record,
+//! as the composed law does (`..._with_rolling_resistance_is_bit_identical_to_composed_law`).
 
 use super::super::{block_sums, share_j, watch_overlap, Kin, OverlapWatch, Views, Watches, BOUND};
 use super::{
-    add, lanes, linear4, mul, neg, pick, splat, st, stage_pairs, staged_pass, sub, Lanes,
+    add, lanes, linear4, mul, neg, pick, splat, st, stage_pairs, staged_pass, sub, Lanes, Linear4,
     SimdTable, Stage, Staged, C_F, C_FNORM, C_GAP, C_TI, C_TJ, STAGE_BALLS, V,
 };
-use crate::contact::law::{ContactHistory, ACTIVE, BONDED, SLIDING};
+use crate::contact::law::{ContactExtra, ContactHistory, ACTIVE, BONDED, ROLL_SLIP, SLIDING};
 use crate::detect::{PairForce, STATE_HIST};
 use crate::lanes::transpose_rows;
 use crate::math::D2;
@@ -78,7 +79,12 @@ unsafe fn one_block<const MAG: bool>(
         let staged = stage_pairs(s, v, start[lo] as usize, start[hi] as usize);
         s.len = staged;
         s.finish();
-        bounded &= kernel::<MAG>(s, xr, kin, v.hist.as_mut_ptr(), t, v.overlap_limit, dt);
+        let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
+        bounded &= if t.rolling {
+            kernel::<MAG, true>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
+        } else {
+            kernel::<MAG, false>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
+        };
         // Phase 3: sums in pair order, as the scalar loop adds them.
         for q in 0..s.len {
             let (k, i, j) = s.kij(q);
@@ -249,15 +255,18 @@ unsafe fn spin_cross(w: V, r: V2) -> V2 {
 /// The staged contacts, four at a time; returns whether every share lies within [`BOUND`].
 ///
 /// # Safety
-/// AVX2 must be present; `hist` must point to the pair histories, of which the staged pairs
-/// are not written by another task meanwhile.
+/// AVX2 must be present; `hist` must point to the pair histories (and with `ROLL`, `extra`
+/// to their cold records), of which the staged pairs are not written by another task
+/// meanwhile.
 #[target_feature(enable = "avx2")]
 #[inline(never)]
-unsafe fn kernel<const MAG: bool>(
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel<const MAG: bool, const ROLL: bool>(
     s: &mut Stage,
     xr: &[(DVec2, f64)],
     kin: &[Kin<D2>],
     hist: *mut ContactHistory<D2>,
+    extra: *mut ContactExtra<D2>,
     t: &SimdTable,
     overlap_limit: f64,
     dt: f64,
@@ -279,7 +288,7 @@ unsafe fn kernel<const MAG: bool>(
         };
         large = _mm256_or_pd(
             large,
-            group::<MAG>(s, q, xr, kin, hist, t, &pv, overlap_limit, dt),
+            group::<MAG, ROLL>(s, q, xr, kin, hist, extra, t, &pv, overlap_limit, dt),
         );
     }
     _mm256_movemask_pd(large) == 0
@@ -289,8 +298,8 @@ unsafe fn kernel<const MAG: bool>(
 /// turned into the new tangent (`D2::follow_plane`: its length kept, its sign along the
 /// tangent kept), then the normal and shear forces. `n`: unit normals; `radii`: the radius
 /// of the contact and the length of the deformability method (asked for only with it);
-/// `mass`: the contact's mass (only for dashpots by ratio). Returns the force on the second
-/// disc, the new shear force and the sliding lanes.
+/// `mass`: the contact's mass (only for dashpots by ratio). Returns the law's results
+/// ([`Linear4`]).
 #[inline]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
@@ -302,7 +311,7 @@ unsafe fn law4(
     vdt: V,
     radii: impl FnOnce() -> (V, V),
     mass: impl FnOnce() -> V,
-) -> (V2, V2, V) {
+) -> Linear4<V2> {
     let zero = _mm256_setzero_pd();
     let vzero = V2::zero();
     // D2::follow_plane: t = (−n_y, n_x), the held force ±|fs| along it by the sign of fs·t;
@@ -318,7 +327,7 @@ unsafe fn law4(
     let fs_old = vzero.pick(followed, was_active);
     // D2::contact_area(r) = 2r (unit thickness).
     let area = |r: V| mul(splat(2.0), r);
-    let l = linear4(
+    linear4(
         t,
         pv,
         (n, gap, vc),
@@ -328,21 +337,22 @@ unsafe fn law4(
         area,
         radii,
         mass,
-    );
-    (l.f, l.fs, l.sliding)
+    )
 }
 
-/// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers. Returns the
-/// lanes whose force is not within [`BOUND`], NaN included.
+/// One group of four staged contacts, q..q+4; `pv`: the lanes' law numbers; `ROLL`: with
+/// rolling resistance (the moment in the pairs' cold records). Returns the lanes whose
+/// force or rolling moment is not within [`BOUND`], NaN included.
 #[inline]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn group<const MAG: bool>(
+unsafe fn group<const MAG: bool, const ROLL: bool>(
     s: &mut Stage,
     q: usize,
     xr: &[(DVec2, f64)],
     kin: &[Kin<D2>],
     hist: *mut ContactHistory<D2>,
+    extra: *mut ContactExtra<D2>,
     t: &SimdTable,
     pv: &[V; 6],
     overlap_limit: f64,
@@ -400,19 +410,63 @@ unsafe fn group<const MAG: bool>(
     };
     let was_active = lanes([act(0), act(1), act(2), act(3)]);
 
-    let (f, fs, sliding) = law4(
+    let vdt = splat(dt);
+    let Linear4 {
+        f,
+        fs,
+        sliding,
+        fn_el,
+        ks,
+        c,
+    } = law4(
         t,
         pv,
         (n, gap, vc),
         (fs0, was_active),
-        splat(dt),
+        vdt,
         || (_mm256_min_pd(ri, rj), add(ri, rj)),
         || _mm256_div_pd(mul(mi, mj), add(mi, mj)),
     );
-    // The pair loop's torques about the discs' axes (the specialised law has no moment of
-    // its own: it adds and takes away zero, as the loop does).
-    let ti = sub(ai.cross(f.neg()), zero);
-    let tj = add(aj.cross(f), zero);
+    // Rolling resistance (rrlinear), as the composed law forms it for discs: the moment held
+    // (zero on a fresh contact; it needs no turn in 2D), the bend increment (ω_j − ω_i) Δt c on
+    // the spring k_r = k_s R̄², the limit μ_r R̄ F_n; a lane with k_s = 0 has none. Without it
+    // the moment is zero, which the pair loop adds and takes away as well.
+    let x = |l: usize| extra.add(bk[l]);
+    let (mr, roll_slip) = if ROLL {
+        let mr0 = lanes(std::array::from_fn(|l| (*x(l)).mr));
+        let mr_old = pick(zero, mr0, was_active);
+        let rbar = _mm256_div_pd(mul(ri, rj), add(ri, rj));
+        let kr = mul(mul(ks, rbar), rbar);
+        let dth = mul(sub(wj, wi), mul(vdt, c));
+        let trial = sub(mr_old, mul(dth, kr));
+        let lim = mul(mul(pv[5], rbar), fn_el);
+        let tn = _mm256_sqrt_pd(mul(trial, trial));
+        let slips = _mm256_cmp_pd::<_CMP_GT_OQ>(tn, lim);
+        let mr = pick(trial, mul(trial, _mm256_div_pd(lim, tn)), slips);
+        let springy = _mm256_cmp_pd::<_CMP_GT_OQ>(ks, zero);
+        (pick(zero, mr, springy), _mm256_and_pd(slips, springy))
+    } else {
+        (zero, zero)
+    };
+    if ROLL {
+        // The new moments into the cold records; a fresh contact's other cold numbers are
+        // reset there too, as the composed law does.
+        let (mut m4, mut act) = ([0.0; 4], [0.0; 4]);
+        _mm256_storeu_pd(m4.as_mut_ptr(), mr);
+        _mm256_storeu_pd(act.as_mut_ptr(), was_active);
+        for l in 0..4 {
+            let r = &mut *x(l);
+            if act[l].to_bits() == 0 {
+                r.fn_el = 0.0;
+                r.fd = DVec2::ZERO;
+            }
+            r.mr = m4[l];
+        }
+    }
+    // The pair loop's torques about the discs' axes: the lever arms' and the rolling moment
+    // (−m on i, +m on j).
+    let ti = sub(ai.cross(f.neg()), mr);
+    let tj = add(aj.cross(f), mr);
     st(s, C_F, q, f.x);
     st(s, C_F + 1, q, f.y);
     st(s, C_TI, q, ti);
@@ -431,7 +485,7 @@ unsafe fn group<const MAG: bool>(
     // The new histories: shear force and flags (active, sliding, the bond flag kept). A
     // padding lane repeats the last contact, whose inputs were all read above, so it writes
     // the same numbers to the same history again.
-    let slid = _mm256_movemask_pd(sliding);
+    let (slid, rolled) = (_mm256_movemask_pd(sliding), _mm256_movemask_pd(roll_slip));
     let lo = |x: V| _mm256_castpd256_pd128(x);
     let hi = |x: V| _mm256_extractf128_pd::<1>(x);
     let (e, g) = (
@@ -444,11 +498,15 @@ unsafe fn group<const MAG: bool>(
     _mm_storeu_pd(h[3] as *mut f64, hi(g));
     for l in 0..4 {
         let sl = if slid & (1 << l) != 0 { SLIDING } else { 0 };
-        (*h[l]).flags = ACTIVE | sl | (old_flags[l] & BONDED);
+        let rs = if rolled & (1 << l) != 0 { ROLL_SLIP } else { 0 };
+        (*h[l]).flags = ACTIVE | sl | rs | (old_flags[l] & BONDED);
     }
-    // |fx| + |fy|: a NaN or an infinity carries over (the torques are bounded with it).
+    // |fx| + |fy| (+ |m|): a NaN or an infinity carries over (the lever arms' torques are
+    // bounded with the force).
     let a = |x: V| _mm256_andnot_pd(splat(-0.0), x);
-    _mm256_cmp_pd::<_CMP_NLE_UQ>(add(a(f.x), a(f.y)), splat(BOUND))
+    let size = add(a(f.x), a(f.y));
+    let size = if ROLL { add(size, a(mr)) } else { size };
+    _mm256_cmp_pd::<_CMP_NLE_UQ>(size, splat(BOUND))
 }
 
 #[cfg(test)]
@@ -534,7 +592,8 @@ mod tests {
             let t = SimdTable::new(&lt).expect("one shape");
             let (kin, xr, mut hist, mut s) = random_contacts(&mut r, 207);
             let before = hist.clone();
-            unsafe { kernel::<true>(&mut s, &xr, &kin, hist.as_mut_ptr(), &t, 0.01, 1e-5) };
+            let (h, x) = (hist.as_mut_ptr(), std::ptr::null_mut());
+            unsafe { kernel::<true, false>(&mut s, &xr, &kin, h, x, &t, 0.01, 1e-5) };
             let (mut slid, mut watched, mut turned) = (0, 0, 0);
             for q in 0..s.len {
                 let (k, i, j) = s.kij(q);
@@ -570,6 +629,89 @@ mod tests {
             }
             // The cases must all occur, or the comparison proves less than it claims.
             assert!(slid > 5 && watched > 5 && watched < s.len && turned > 50);
+        }
+    }
+
+    /// With rolling resistance the kernel for discs gives the composed law's bits
+    /// (`evaluate::<D2>`): force, both torques, shear force, flags (rolling slip included)
+    /// and the rolling moment and reset numbers in the cold record, over the random contacts
+    /// of [`random_contacts`] with moments held large and small, for every table of
+    /// [`tables`] with rolling coefficients.
+    #[test]
+    fn kernel_for_discs_with_rolling_resistance_is_bit_identical_to_composed_law() {
+        use crate::contact::law::{evaluate, PairState};
+        if !available() {
+            eprintln!("no AVX2 on this processor: the kernel is not used here, nothing to test");
+            return;
+        }
+        let mut r = Rng(37);
+        for table in tables() {
+            let mut rt = table.clone();
+            for (a, b) in [(0, 0), (0, 1), (1, 1)] {
+                let m = table.get(a, b).with_rolling(0.03 + 0.02 * (a + b) as f64);
+                rt.set(a, b, m);
+            }
+            let lt = LinearTable::with_rolling(&rt).unwrap();
+            let t = SimdTable::new(&lt).expect("one shape");
+            assert!(t.rolling);
+            let (kin, xr, mut hist, mut s) = random_contacts(&mut r, 207);
+            let mut extra: Vec<ContactExtra<D2>> = (0..hist.len())
+                .map(|k| ContactExtra {
+                    mr: r.sym() * [0.0, 1e-4, 0.05][k % 3],
+                    fn_el: 1.0,
+                    fd: DVec2::new(r.sym(), r.sym()),
+                    ..Default::default()
+                })
+                .collect();
+            let (before, extra_before) = (hist.clone(), extra.clone());
+            unsafe {
+                let (h, x) = (hist.as_mut_ptr(), extra.as_mut_ptr());
+                kernel::<true, true>(&mut s, &xr, &kin, h, x, &t, 0.01, 1e-5)
+            };
+            let (mut rolled, mut slipped) = (0, 0);
+            for q in 0..s.len {
+                let (k, i, j) = s.kij(q);
+                let (a, b) = (&kin[i], &kin[j]);
+                let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
+                let d = pj - pi;
+                let dist = d.norm2().sqrt();
+                let n = d * (1.0 / dist);
+                let gap = dist - (ri + rj);
+                let ai = n * (ri + 0.5 * gap);
+                let aj = n * (-(rj + 0.5 * gap));
+                let ps = PairState::<D2> {
+                    n,
+                    gap,
+                    r1: ri,
+                    r2: rj,
+                    mass: a.mass * b.mass / (a.mass + b.mass),
+                    vc: (b.vel + D2::cross_av(b.spin, aj)) - (a.vel + D2::cross_av(a.spin, ai)),
+                    dw: b.spin - a.spin,
+                    spin_n: 0.5 * D2::twist(a.spin + b.spin, n),
+                };
+                let m = rt.get(a.material as u16, b.material as u16);
+                let (mut h, mut x) = (before[k], extra_before[k]);
+                let out = evaluate(m, &ps, &mut h, &mut x, 1e-5, false);
+                rolled += (out.m != 0.0) as usize;
+                slipped += (h.flags & ROLL_SLIP != 0) as usize;
+                let bits = |v: DVec2| v.to_array().map(f64::to_bits);
+                let ti = D2::cross_vv(ai, -out.f) - out.m;
+                let tj = D2::cross_vv(aj, out.f) + out.m;
+                let got_f = DVec2::new(s.get(C_F, q), s.get(C_F + 1, q));
+                assert_eq!(bits(got_f), bits(out.f), "force, contact {k}");
+                assert_eq!(s.get(C_TI, q).to_bits(), ti.to_bits(), "torque on i, {k}");
+                assert_eq!(s.get(C_TJ, q).to_bits(), tj.to_bits(), "torque on j, {k}");
+                assert_eq!(bits(hist[k].fs), bits(h.fs), "shear force, contact {k}");
+                assert_eq!(hist[k].flags, h.flags, "flags, contact {k}");
+                assert_eq!(extra[k].mr.to_bits(), x.mr.to_bits(), "rolling moment, {k}");
+                assert_eq!(extra[k].fn_el.to_bits(), x.fn_el.to_bits(), "fn_el, {k}");
+                assert_eq!(bits(extra[k].fd), bits(x.fd), "dashpot force kept, {k}");
+            }
+            // Both regimes must occur, or the comparison proves less than it claims.
+            assert!(
+                rolled > 100 && slipped > 5 && slipped < rolled,
+                "{rolled} {slipped}"
+            );
         }
     }
 }
