@@ -231,8 +231,8 @@ pub(crate) fn pair_pass<D: Dim>(
         walls: wall_pass.as_ref(),
         p,
     };
-    // The kernels (spheres, discs) serve rolling resistance too (its table holds it); the scalar law and the
-    // wall passes do not, so their table (`fast`) refuses it.
+    // The kernels (spheres, discs) serve rolling resistance too (their table holds it); the
+    // scalar law and the wall passes do not, so their table (`fast`) refuses it.
     #[cfg(target_arch = "x86_64")]
     let rolling = if fast.is_none()
         && !general
