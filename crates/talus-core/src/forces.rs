@@ -1400,6 +1400,20 @@ struct BlockArrays<'a, D: Dim> {
 }
 
 impl<'a, D: Dim> BlockArrays<'a, D> {
+    /// What the loops in vector registers rely on, so that their indices need no check of
+    /// their own: every per-ball array cut to the `len` balls of the range, the shares from
+    /// earlier blocks within the `out` slots, the wall starts there with `walls`, and the
+    /// reference positions there with `refp` (or not at all).
+    #[inline(always)]
+    fn assert_cut(&self, len: usize, out: usize, walls: bool, refp: bool) {
+        assert!(self.xstart.len() == len + 1 && self.xstart[len] as usize <= out);
+        assert!(self.damp.len() == len && self.fixity.len() == len && self.inertia.len() == len);
+        assert!(self.applied.len() == len && self.radius.len() == len && self.mass.len() == len);
+        assert!(self.material.len() == len);
+        assert!(!walls || self.wstart.len() == len + 1);
+        assert!(!refp || self.refp.len() == len);
+    }
+
     fn of(g: &GatherViews<'a, D>, range: std::ops::Range<usize>, drift: bool) -> Self {
         let (b, n, end) = (g.balls, g.n, range.end);
         BlockArrays {

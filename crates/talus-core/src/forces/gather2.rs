@@ -85,14 +85,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
     let (lo, len) = (range.start, range.len());
     let ba = BlockArrays::of(g, range, DRIFT);
     let out = c.out.as_slice();
-    assert!(ba.xstart[len] as usize <= out.len());
-    // Every per-ball array is cut to the range, so the loop's indices need no check of their
-    // own; the reference positions are there or not at all.
-    assert!(ba.damp.len() == len && ba.fixity.len() == len && ba.inertia.len() == len);
-    assert!(ba.applied.len() == len && ba.radius.len() == len && ba.mass.len() == len);
-    assert!(ba.material.len() == len && ba.xstart.len() == len + 1);
-    assert!(!have_walls || ba.wstart.len() == len + 1);
-    assert!(!(DRIFT && have_ref) || ba.refp.len() == len);
+    ba.assert_cut(len, out.len(), have_walls, DRIFT && have_ref);
     // A deferring gather cannot end in error (`Mirrors::defer`), so it skips the finite test.
     let test_finite = !(DRIFT && g.defer);
     let gravity = load2(&p.gravity);

@@ -297,7 +297,6 @@ pub(super) fn staged_pass<D: Dim>(
 /// # Safety
 /// AVX2 must be present; balls base..end and their pairs must belong to the calling task.
 #[target_feature(enable = "avx2")]
-#[allow(clippy::needless_range_loop)] // pair index k addresses several arrays
 unsafe fn one_block<const MAG: bool>(
     s: &mut Stage,
     v: &Views<D3>,
@@ -306,8 +305,36 @@ unsafe fn one_block<const MAG: bool>(
     base: usize,
     end: usize,
 ) -> (OverlapWatch, bool) {
-    let (xr, kin, start) = (v.xr, v.kin, v.start);
-    let (fb, mb, gb) = block_sums::<D3, MAG>(v, base, end);
+    let (xr, kin) = (v.xr, v.kin);
+    let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
+    staged_block::<D3, MAG>(s, v, base, end, |s| {
+        if t.rolling {
+            kernel::<MAG, true>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
+        } else {
+            kernel::<MAG, false>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
+        }
+    })
+}
+
+/// The three phases of a kernel over force block base..end, in either dimension: phase 1
+/// ([`stage_pairs`]), phase 2 (`kernel`, which returns whether every share it wrote lies
+/// within [`super::BOUND`]; the staged pair indices are this block's, so their histories
+/// are read by this task alone) and phase 3, the sums in pair order. Returns the block's
+/// overlap watch and whether every share lay within the bound.
+///
+/// # Safety
+/// AVX2 must be present; balls base..end and their pairs must belong to the calling task.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn staged_block<D: Staged, const MAG: bool>(
+    s: &mut Stage,
+    v: &Views<D>,
+    base: usize,
+    end: usize,
+    mut kernel: impl FnMut(&mut Stage) -> bool,
+) -> (OverlapWatch, bool) {
+    let (xr, start) = (v.xr, v.start);
+    let (fb, mb, gb) = block_sums::<D, MAG>(v, base, end);
     let mut watch = OverlapWatch::default();
     let mut bounded = true;
     // The block's balls a few dozen at a time, each run through the three phases
@@ -320,23 +347,16 @@ unsafe fn one_block<const MAG: bool>(
         let staged = stage_pairs(s, v, start[lo] as usize, start[hi] as usize);
         s.len = staged;
         s.finish();
-        // Phase 2: the law, four contacts at a time. The staged pair indices are this
-        // block's, so their histories are read by this task alone.
-        let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
-        bounded &= if t.rolling {
-            kernel::<MAG, true>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
-        } else {
-            kernel::<MAG, false>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
-        };
+        // Phase 2: the law, four contacts at a time.
+        bounded &= kernel(s);
         // Phase 3: sums in pair order. Ball i's sum takes its pairs' shares in
         // pair order after the shares from earlier balls' pairs, as in the scalar
         // loop (which holds it in a register).
         for q in 0..s.len {
             let (k, i, j) = s.kij(q);
-            let f = s.vec3(C_F, q);
-            let tj = s.vec3(C_TJ, q);
+            let (f, ti, tj) = D::shares(s, q);
             fb[i - base] -= f;
-            mb[i - base] += s.vec3(C_TI, q);
+            mb[i - base] += ti;
             let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
             if MAG {
                 gb[i - base] += fnorm;
@@ -344,7 +364,7 @@ unsafe fn one_block<const MAG: bool>(
             // The kernel wrote the pair's history, which is active, so not fresh.
             let sums = (&mut *fb, &mut *mb, &mut *gb);
             let share = PairForce { f, tj };
-            share_j::<D3, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
+            share_j::<D, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
             if s.over(q) {
                 let gap = s.get(C_GAP, q);
                 watch_overlap(&mut watch, gap, (i, xr[i].1), (j, xr[j].1));
@@ -450,6 +470,9 @@ pub(super) trait Staged: Dim {
     /// # Safety
     /// AVX2 must be present; every index must be below `xr.len()`.
     unsafe fn touching4(xr: &[(Self::Vector, f64)], i: [u32; 4], j: [u32; 4]) -> i32;
+    /// Staged contact q's force on the second ball and torques on the first and second,
+    /// as phase 2 wrote them.
+    fn shares(s: &Stage, q: usize) -> (Self::Vector, Self::Ang, Self::Ang);
 }
 
 impl Staged for D3 {
@@ -465,6 +488,10 @@ impl Staged for D3 {
         };
         let rs = add(ri, rj);
         _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d.dot(d), mul(rs, rs)))
+    }
+    #[inline(always)]
+    fn shares(s: &Stage, q: usize) -> (DVec3, DVec3, DVec3) {
+        (s.vec3(C_F, q), s.vec3(C_TI, q), s.vec3(C_TJ, q))
     }
 }
 

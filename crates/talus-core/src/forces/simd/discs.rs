@@ -11,13 +11,12 @@
 //! (`rrlinear`) the lanes read and write the scalar rolling moment in each pair's cold record,
 //! as the composed law does (`..._with_rolling_resistance_is_bit_identical_to_composed_law`).
 
-use super::super::{block_sums, share_j, watch_overlap, Kin, OverlapWatch, Views, Watches, BOUND};
+use super::super::{Kin, OverlapWatch, Views, Watches, BOUND};
 use super::{
-    add, lanes, linear4, mul, neg, pick, splat, st, stage_pairs, staged_pass, sub, Lanes, Linear4,
-    SimdTable, Stage, Staged, C_F, C_FNORM, C_GAP, C_TI, C_TJ, STAGE_BALLS, V,
+    add, lanes, linear4, mul, neg, pick, splat, st, staged_block, staged_pass, sub, Lanes, Linear4,
+    SimdTable, Stage, Staged, C_F, C_FNORM, C_GAP, C_TI, C_TJ, V,
 };
 use crate::contact::law::{ContactExtra, ContactHistory, ACTIVE, BONDED, ROLL_SLIP, SLIDING};
-use crate::detect::{PairForce, STATE_HIST};
 use crate::lanes::transpose_rows;
 use crate::math::D2;
 use glam::DVec2;
@@ -55,8 +54,9 @@ pub(crate) fn block_pass<const MAG: bool>(
     })
 }
 
-/// Force block base..end through the three phases; returns the block's overlap watch and
-/// whether the force of each of its touching pairs lies within [`BOUND`].
+/// Force block base..end through the three phases ([`super::staged_block`]); returns the
+/// block's overlap watch and whether the force of each of its touching pairs lies within
+/// [`BOUND`].
 ///
 /// # Safety
 /// AVX2 must be present; balls base..end and their pairs must belong to the calling task.
@@ -69,45 +69,15 @@ unsafe fn one_block<const MAG: bool>(
     base: usize,
     end: usize,
 ) -> (OverlapWatch, bool) {
-    let (xr, kin, start) = (v.xr, v.kin, v.start);
-    let (fb, mb, gb) = block_sums::<D2, MAG>(v, base, end);
-    let mut watch = OverlapWatch::default();
-    let mut bounded = true;
-    for lo in (base..end).step_by(STAGE_BALLS) {
-        let hi = (lo + STAGE_BALLS).min(end);
-        s.reset((start[hi] - start[lo]) as usize);
-        let staged = stage_pairs(s, v, start[lo] as usize, start[hi] as usize);
-        s.len = staged;
-        s.finish();
-        let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
-        bounded &= if t.rolling {
+    let (xr, kin) = (v.xr, v.kin);
+    let (hist, extra) = (v.hist.as_mut_ptr(), v.extra.as_mut_ptr());
+    staged_block::<D2, MAG>(s, v, base, end, |s| {
+        if t.rolling {
             kernel::<MAG, true>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
         } else {
             kernel::<MAG, false>(s, xr, kin, hist, extra, t, v.overlap_limit, dt)
-        };
-        // Phase 3: sums in pair order, as the scalar loop adds them.
-        for q in 0..s.len {
-            let (k, i, j) = s.kij(q);
-            let f = DVec2::new(s.get(C_F, q), s.get(C_F + 1, q));
-            fb[i - base] -= f;
-            mb[i - base] += s.get(C_TI, q);
-            let fnorm = if MAG { s.get(C_FNORM, q) } else { 0.0 };
-            if MAG {
-                gb[i - base] += fnorm;
-            }
-            let sums = (&mut *fb, &mut *mb, &mut *gb);
-            let share = PairForce {
-                f,
-                tj: s.get(C_TJ, q),
-            };
-            share_j::<D2, MAG>(v, k, j, base..end, sums, share, fnorm, STATE_HIST);
-            if s.over(q) {
-                let gap = s.get(C_GAP, q);
-                watch_overlap(&mut watch, gap, (i, xr[i].1), (j, xr[j].1));
-            }
         }
-    }
-    (watch, bounded)
+    })
 }
 
 impl Staged for D2 {
@@ -122,6 +92,11 @@ impl Staged for D2 {
         };
         let rs = add(ri, rj);
         _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d.dot(d), mul(rs, rs)))
+    }
+    #[inline(always)]
+    fn shares(s: &Stage, q: usize) -> (DVec2, f64, f64) {
+        let f = DVec2::new(s.get(C_F, q), s.get(C_F + 1, q));
+        (f, s.get(C_TI, q), s.get(C_TJ, q))
     }
 }
 
@@ -518,6 +493,23 @@ mod tests {
     use crate::forces::testkit::Rng;
     use crate::math::{Dim, Vector};
 
+    /// The scalar pair loop's geometry of pair (i, j): radii, unit normal, gap, lever arms.
+    fn geometry(xr: &[(DVec2, f64)], i: usize, j: usize) -> (f64, f64, DVec2, f64, DVec2, DVec2) {
+        let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
+        let d = pj - pi;
+        let dist = d.norm2().sqrt();
+        let n = d * (1.0 / dist);
+        let gap = dist - (ri + rj);
+        (
+            ri,
+            rj,
+            n,
+            gap,
+            n * (ri + 0.5 * gap),
+            n * (-(rj + 0.5 * gap)),
+        )
+    }
+
     /// `n` random disc contacts, each between two discs of their own (fresh and active,
     /// sticking and sliding histories, held forces along, against and across the new
     /// tangent, and zero ones; every material pair), staged in order.
@@ -598,13 +590,7 @@ mod tests {
             for q in 0..s.len {
                 let (k, i, j) = s.kij(q);
                 let (a, b) = (&kin[i], &kin[j]);
-                let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
-                let d = pj - pi;
-                let dist = d.norm2().sqrt();
-                let n = d * (1.0 / dist);
-                let gap = dist - (ri + rj);
-                let ai = n * (ri + 0.5 * gap);
-                let aj = n * (-(rj + 0.5 * gap));
+                let (ri, rj, n, gap, ai, aj) = geometry(&xr, i, j);
                 let vc = (b.vel + D2::cross_av(b.spin, aj)) - (a.vel + D2::cross_av(a.spin, ai));
                 let spin_n = 0.5 * D2::twist(a.spin + b.spin, n);
                 let l = lt.get(a.material as u16, b.material as u16);
@@ -672,13 +658,7 @@ mod tests {
             for q in 0..s.len {
                 let (k, i, j) = s.kij(q);
                 let (a, b) = (&kin[i], &kin[j]);
-                let ((pi, ri), (pj, rj)) = (xr[i], xr[j]);
-                let d = pj - pi;
-                let dist = d.norm2().sqrt();
-                let n = d * (1.0 / dist);
-                let gap = dist - (ri + rj);
-                let ai = n * (ri + 0.5 * gap);
-                let aj = n * (-(rj + 0.5 * gap));
+                let (ri, rj, n, gap, ai, aj) = geometry(&xr, i, j);
                 let ps = PairState::<D2> {
                     n,
                     gap,
