@@ -324,8 +324,8 @@ unsafe fn one_block<const MAG: bool>(
 ///
 /// # Safety
 /// AVX2 must be present; balls base..end and their pairs must belong to the calling task.
-#[inline]
-#[target_feature(enable = "avx2")]
+/// (Always inlined, into the callers' AVX2 builds.)
+#[inline(always)]
 pub(super) unsafe fn staged_block<D: Staged, const MAG: bool>(
     s: &mut Stage,
     v: &Views<D>,
