@@ -83,6 +83,15 @@ fn collapse_prints_ns_per_ball_step_and_kinetic_energy_last() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The kinetic energy on the bench's last line (`kinetic_energy_j <value>`).
+fn last_kinetic_energy(out: &str) -> f64 {
+    let line = out.lines().last().unwrap();
+    line.strip_prefix("kinetic_energy_j ")
+        .unwrap_or_else(|| panic!("no kinetic energy on the last line: {out}"))
+        .parse()
+        .unwrap()
+}
+
 /// The kinetic energy `talus bench collapse` prints after 200 steps of the moving column at
 /// one thread, with `extra` arguments.
 fn collapse_ke(f: &std::path::Path, extra: &[&str]) -> f64 {
@@ -93,12 +102,7 @@ fn collapse_ke(f: &std::path::Path, extra: &[&str]) -> f64 {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let out = String::from_utf8_lossy(&o.stdout);
-    let line = out.lines().last().unwrap();
-    line.strip_prefix("kinetic_energy_j ")
-        .unwrap()
-        .parse()
-        .unwrap()
+    last_kinetic_energy(&String::from_utf8_lossy(&o.stdout))
 }
 
 /// `--rolling-friction` times the law with rolling resistance: the spinning balls on the
@@ -208,17 +212,9 @@ fn dim_2_runs_discs_of_unit_thickness_under_gravity_along_minus_y() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        let out = String::from_utf8_lossy(&o.stdout);
         assert!(out.contains("balls 60"), "{out}");
-        let ke: f64 = out
-            .lines()
-            .last()
-            .unwrap()
-            .strip_prefix("kinetic_energy_j ")
-            .unwrap()
-            .parse()
-            .unwrap();
-        ke
+        last_kinetic_energy(&out)
     };
     let n = 300.0;
     let free = ke_of(lattice(0.5, 0.0102), "300");
