@@ -37,15 +37,20 @@ pub struct Balls<D: Dim> {
     /// `pos − disp_origin` ([`Balls::disp`]), formed when asked rather than summed every
     /// cycle. (Moving a ball by hand moves its displacement with it.)
     pub disp_origin: Vec<D::Vector>,
-    /// Applied (external) force [N], added each cycle.
-    pub applied_force: Vec<D::Vector>,
+    /// Applied (external) force [N], added each cycle: one per ball, or empty while no ball
+    /// has one (most models never apply any, and it is a vector per ball). Read and write
+    /// it with [`Balls::applied_force`] and [`Balls::set_applied_force`].
+    pub(crate) applied_force: Vec<D::Vector>,
     // Working arrays of the cycle.
     pub(crate) force: Vec<D::Vector>,
     pub(crate) moment: Vec<D::Ang>,
-    /// Damped acceleration of the last force evaluation (used by the two half kicks).
-    pub(crate) acc: Vec<D::Vector>,
-    pub(crate) ang_acc: Vec<D::Ang>,
-    /// Sum of the magnitudes of all forces on the ball (for equilibrium ratios).
+    /// Which factor local damping took in each degree of freedom at the last force
+    /// evaluation ([`crate::forces::damping_sides`]): with `force` and `moment` it gives that
+    /// evaluation's damped accelerations, which the next cycle's first half kick applies
+    /// ([`crate::forces::acceleration`]), in two bytes rather than two vectors.
+    pub(crate) damping_sides: Vec<u16>,
+    /// Sum of the magnitudes of all forces on the ball (for equilibrium ratios): one per
+    /// ball while the world measures them (`World::track_ratios`), empty otherwise.
     pub(crate) force_mag: Vec<f64>,
     pub(crate) next_id: u32,
 }
@@ -69,8 +74,7 @@ impl<D: Dim> Default for Balls<D> {
             applied_force: vec![],
             force: vec![],
             moment: vec![],
-            acc: vec![],
-            ang_acc: vec![],
+            damping_sides: vec![],
             force_mag: vec![],
             next_id: 0,
         }
@@ -118,12 +122,15 @@ impl<D: Dim> Balls<D> {
         self.fixity.push(0);
         self.damp.push(0.0);
         self.disp_origin.push(pos);
-        self.applied_force.push(D::Vector::ZERO);
+        if !self.applied_force.is_empty() {
+            self.applied_force.push(D::Vector::ZERO);
+        }
         self.force.push(D::Vector::ZERO);
         self.moment.push(D::Ang::ZERO);
-        self.acc.push(D::Vector::ZERO);
-        self.ang_acc.push(D::Ang::ZERO);
-        self.force_mag.push(0.0);
+        self.damping_sides.push(0);
+        if !self.force_mag.is_empty() {
+            self.force_mag.push(0.0);
+        }
         id
     }
 
@@ -159,6 +166,30 @@ impl<D: Dim> Balls<D> {
         }
     }
 
+    /// The force applied to ball i [N] (zero unless set).
+    pub fn applied_force(&self, i: usize) -> D::Vector {
+        assert!(i < self.len(), "ball index {i} out of range");
+        self.applied_force
+            .get(i)
+            .copied()
+            .unwrap_or(D::Vector::ZERO)
+    }
+
+    /// Apply force `f` [N] to ball i, added each cycle until changed (the first force set
+    /// makes the array of applied forces, one per ball).
+    pub fn set_applied_force(&mut self, i: usize, f: D::Vector) {
+        assert!(i < self.len(), "ball index {i} out of range");
+        if self.applied_force.is_empty() {
+            self.applied_force.resize(self.len(), D::Vector::ZERO);
+        }
+        self.applied_force[i] = f;
+    }
+
+    /// Remove every applied force (and the array that held them).
+    pub fn clear_applied_forces(&mut self) {
+        self.applied_force = Vec::new();
+    }
+
     /// Contact force + moment sum of the last cycle (unbalanced, before damping) [N].
     pub fn last_force(&self, i: usize) -> D::Vector {
         self.force[i]
@@ -192,12 +223,15 @@ impl<D: Dim> Balls<D> {
         filt(&mut self.fixity, keep);
         filt(&mut self.damp, keep);
         filt(&mut self.disp_origin, keep);
-        filt(&mut self.applied_force, keep);
+        if !self.applied_force.is_empty() {
+            filt(&mut self.applied_force, keep);
+        }
         filt(&mut self.force, keep);
         filt(&mut self.moment, keep);
-        filt(&mut self.acc, keep);
-        filt(&mut self.ang_acc, keep);
-        filt(&mut self.force_mag, keep);
+        filt(&mut self.damping_sides, keep);
+        if !self.force_mag.is_empty() {
+            filt(&mut self.force_mag, keep);
+        }
         before - self.len()
     }
 
@@ -220,12 +254,15 @@ impl<D: Dim> Balls<D> {
         p(&mut self.fixity, order);
         p(&mut self.damp, order);
         p(&mut self.disp_origin, order);
-        p(&mut self.applied_force, order);
+        if !self.applied_force.is_empty() {
+            p(&mut self.applied_force, order);
+        }
         p(&mut self.force, order);
         p(&mut self.moment, order);
-        p(&mut self.acc, order);
-        p(&mut self.ang_acc, order);
-        p(&mut self.force_mag, order);
+        p(&mut self.damping_sides, order);
+        if !self.force_mag.is_empty() {
+            p(&mut self.force_mag, order);
+        }
     }
 
     /// Translational kinetic energy Σ½mv² [J].

@@ -209,6 +209,12 @@ pub(crate) fn pair_pass<D: Dim>(
     let mut force = std::mem::take(&mut balls.force);
     let mut moment = std::mem::take(&mut balls.moment);
     let mut fmag = std::mem::take(&mut balls.force_mag);
+    // The sums of magnitudes exist while they are measured.
+    if p.magnitudes {
+        fmag.resize(balls.len(), 0.0);
+    } else {
+        fmag = Vec::new();
+    }
     let dt = p.dt;
     let wall_pass = walls.and_then(|w| WallPass::new(w, p, balls.len()));
     let v = Views {
@@ -651,11 +657,9 @@ unsafe fn block_sums<'a, D: Dim, const MAG: bool>(
     base: usize,
     end: usize,
 ) -> (&'a mut [D::Vector], &'a mut [D::Ang], &'a mut [f64]) {
-    let (fb, mb, gb) = (
-        v.force.range(base, end),
-        v.moment.range(base, end),
-        v.mag.range(base, end),
-    );
+    let (fb, mb) = (v.force.range(base, end), v.moment.range(base, end));
+    // (Without `MAG` the sums of magnitudes may not exist.)
+    let gb: &mut [f64] = if MAG { v.mag.range(base, end) } else { &mut [] };
     fb.fill(D::Vector::ZERO);
     mb.fill(D::Ang::ZERO);
     if MAG {
@@ -1133,8 +1137,7 @@ struct GatherViews<'a, D: Dim> {
     spin: SharedMut<D::Ang>,
     force: SharedMut<D::Vector>,
     moment: SharedMut<D::Ang>,
-    acc: SharedMut<D::Vector>,
-    ang_acc: SharedMut<D::Ang>,
+    sides: SharedMut<u16>,
     mag: SharedMut<f64>,
     walls_of: SharedMut<WallContact<D>>,
     wall_sums: SharedMut<WallSum<D>>,
@@ -1181,6 +1184,82 @@ fn damped(f: f64, v: f64, c: (f64, f64)) -> f64 {
 #[inline(always)]
 fn damping_factors(alpha: f64) -> (f64, f64) {
     (1.0 - alpha, 1.0 + alpha)
+}
+
+/// Which factor [`damped`] takes in each degree of freedom of a ball whose force f and
+/// moment m act with velocities v and w ([`crate::Balls`]' `damping_sides`): for
+/// translational degree k, bit k where f_k v_k > 0 (the factor 1 − α) and bit N + k where
+/// f_k v_k < 0 (1 + α); for rotational degree k likewise from bit 2N, `DOF` bits each.
+/// Neither bit (a zero or a NaN product): the factor 1.
+#[inline(always)]
+pub(crate) fn damping_sides<D: Dim>(f: D::Vector, v: D::Vector, m: D::Ang, w: D::Ang) -> u16 {
+    let (n, dof) = (D::N, <D::Ang as Vector>::DOF);
+    let mut s = 0u16;
+    for k in 0..n {
+        let fv = f.comp(k) * v.comp(k);
+        s |= ((fv > 0.0) as u16) << k | ((fv < 0.0) as u16) << (n + k);
+    }
+    for k in 0..dof {
+        let mw = m.comp(k) * w.comp(k);
+        s |= ((mw > 0.0) as u16) << (2 * n + k) | ((mw < 0.0) as u16) << (2 * n + dof + k);
+    }
+    s
+}
+
+/// The factor of [`damped`] that `sides` holds at bits `gt` and `lt`.
+#[inline(always)]
+fn side_factor(sides: u16, gt: usize, lt: usize, c: (f64, f64)) -> f64 {
+    if sides >> lt & 1 != 0 {
+        c.1
+    } else if sides >> gt & 1 != 0 {
+        c.0
+    } else {
+        1.0
+    }
+}
+
+/// A ball's damped accelerations from its summed force f and moment m, mass, inertia, local
+/// damping coefficient α, fixity and damping sides ([`damping_sides`]), with the operations
+/// and so the bits of the gathers: f_k times the factor (picked as [`damped`] picks it),
+/// divided by the mass (the inertia), zero in a fixed degree of freedom. The gathers store
+/// f, m and the sides; the next cycle's first half kick forms the accelerations again from
+/// them.
+#[inline(always)]
+pub(crate) fn acceleration<D: Dim>(
+    f: D::Vector,
+    m: D::Ang,
+    (mass, inertia): (f64, f64),
+    alpha: f64,
+    fix: crate::balls::Fixity,
+    sides: u16,
+) -> (D::Vector, D::Ang) {
+    let (n, dof) = (D::N, <D::Ang as Vector>::DOF);
+    let (mut fd, mut md) = (f, m);
+    if alpha > 0.0 {
+        let c = damping_factors(alpha);
+        for k in 0..n {
+            fd.set_comp(k, f.comp(k) * side_factor(sides, k, n + k, c));
+        }
+        for k in 0..dof {
+            let (gt, lt) = (2 * n + k, 2 * n + dof + k);
+            md.set_comp(k, m.comp(k) * side_factor(sides, gt, lt, c));
+        }
+    }
+    let mut a = fd / mass;
+    let mut aw = md / inertia;
+    if fix != 0 {
+        for k in 0..n {
+            if fix & (1 << k) != 0 {
+                a.set_comp(k, 0.0);
+            }
+        }
+        for k in 0..dof {
+            if fix & (1 << (n + k)) != 0 {
+                aw.set_comp(k, 0.0);
+            }
+        }
+    }
+    (a, aw)
 }
 
 /// A gather loop over a range of balls.
@@ -1408,7 +1487,8 @@ impl<'a, D: Dim> BlockArrays<'a, D> {
     fn assert_cut(&self, len: usize, out: usize, walls: bool, refp: bool) {
         assert!(self.xstart.len() == len + 1 && self.xstart[len] as usize <= out);
         assert!(self.damp.len() == len && self.fixity.len() == len && self.inertia.len() == len);
-        assert!(self.applied.len() == len && self.radius.len() == len && self.mass.len() == len);
+        assert!(self.applied.len() == len || self.applied.is_empty());
+        assert!(self.radius.len() == len && self.mass.len() == len);
         assert!(self.material.len() == len);
         assert!(!walls || self.wstart.len() == len + 1);
         assert!(!refp || self.refp.len() == len);
@@ -1421,7 +1501,11 @@ impl<'a, D: Dim> BlockArrays<'a, D> {
             mass: &b.mass[range.clone()],
             inertia: &b.inertia[range.clone()],
             material: &b.material[range.clone()],
-            applied: &b.applied_force[range.clone()],
+            applied: if b.applied_force.is_empty() {
+                &[]
+            } else {
+                &b.applied_force[range.clone()]
+            },
             damp: &b.damp[range.clone()],
             fixity: &b.fixity[range.clone()],
             xstart: &g.contacts.xstart[range.start..end + 1],
@@ -1529,7 +1613,9 @@ fn gather_block<
                 }
             }
         }
-        let fg = p.gravity * mb + ba.applied[o];
+        // (No applied forces: zeros, as the array of them held.)
+        let fa = ba.applied.get(o).copied().unwrap_or(D::Vector::ZERO);
+        let fg = p.gravity * mb + fa;
         f += fg;
         if MAG {
             mag += fg.norm();
@@ -1546,32 +1632,12 @@ fn gather_block<
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
         let alpha = ba.damp[o];
-        let fix = ba.fixity[o];
-        let mut fd = f;
-        let mut md = m;
-        if alpha > 0.0 {
-            let c = damping_factors(alpha);
-            for k in 0..D::N {
-                fd.set_comp(k, damped(f.comp(k), v.comp(k), c));
-            }
-            for k in 0..<D::Ang as Vector>::DOF {
-                md.set_comp(k, damped(m.comp(k), w.comp(k), c));
-            }
-        }
-        let mut a = fd / mb;
-        let mut aw = md / ba.inertia[o];
-        if fix != 0 {
-            for k in 0..D::N {
-                if fix & (1 << k) != 0 {
-                    a.set_comp(k, 0.0);
-                }
-            }
-            for k in 0..<D::Ang as Vector>::DOF {
-                if fix & (1 << (D::N + k)) != 0 {
-                    aw.set_comp(k, 0.0);
-                }
-            }
-        }
+        let sides = if alpha > 0.0 {
+            damping_sides::<D>(f, v, m, w)
+        } else {
+            0
+        };
+        let (a, aw) = acceleration::<D>(f, m, (mb, ba.inertia[o]), alpha, ba.fixity[o], sides);
         let (vn, wn) = if p.kick != 0.0 {
             (v + a * p.kick, w + aw * p.kick)
         } else {
@@ -1580,8 +1646,7 @@ fn gather_block<
         // SAFETY: index b is written only by this task.
         if !DRIFT {
             unsafe {
-                *g.acc.get(b) = a;
-                *g.ang_acc.get(b) = aw;
+                *g.sides.get(b) = sides;
                 *g.vel.get(b) = vn;
                 *g.spin.get(b) = wn;
             }
@@ -1893,8 +1958,7 @@ pub(crate) fn gather<D: Dim>(
     }
     let mut force = std::mem::take(&mut balls.force);
     let mut moment = std::mem::take(&mut balls.moment);
-    let mut acc = std::mem::take(&mut balls.acc);
-    let mut ang_acc = std::mem::take(&mut balls.ang_acc);
+    let mut sides = std::mem::take(&mut balls.damping_sides);
     let mut fmag = std::mem::take(&mut balls.force_mag);
     let mut vel = std::mem::take(&mut balls.vel);
     let mut spin = std::mem::take(&mut balls.spin);
@@ -1907,8 +1971,7 @@ pub(crate) fn gather<D: Dim>(
         spin: SharedMut::new(&mut spin),
         force: SharedMut::new(&mut force),
         moment: SharedMut::new(&mut moment),
-        acc: SharedMut::new(&mut acc),
-        ang_acc: SharedMut::new(&mut ang_acc),
+        sides: SharedMut::new(&mut sides),
         mag: SharedMut::new(&mut fmag),
         walls_of: SharedMut::new(&mut wc.entries),
         wall_sums: SharedMut::new(wall_sums.as_mut_slice()),
@@ -1944,8 +2007,7 @@ pub(crate) fn gather<D: Dim>(
     balls.spin = spin;
     balls.force = force;
     balls.moment = moment;
-    balls.acc = acc;
-    balls.ang_acc = ang_acc;
+    balls.damping_sides = sides;
     balls.force_mag = fmag;
     watch
 }
@@ -1953,6 +2015,84 @@ pub(crate) fn gather<D: Dim>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Signed values, zeros of both signs and a NaN, in a fixed pseudo-random choice.
+    pub(super) fn edge_values(n: usize, seed: u64) -> Vec<f64> {
+        let vals = [-3.7, -1e-300, -0.0, 0.0, 2.5e-7, 1.3e5, f64::NAN, 0.9];
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                vals[(s >> 33) as usize % vals.len()]
+            })
+            .collect()
+    }
+
+    /// The accelerations formed again from a ball's force, moment and damping sides have
+    /// the bits of the gathers' f_k (1 − α sign(f_k v_k)) / m (moments over the inertia),
+    /// zero in a fixed degree of freedom, in both dimensions, for every sign of f and v,
+    /// zeros of both signs and a NaN: the first half kick after a stored force evaluation
+    /// is the one the stored accelerations gave.
+    fn sides_give_the_gathers_accelerations<D: Dim>() {
+        let (n, dof) = (D::N, <D::Ang as Vector>::DOF);
+        let (mass, inertia) = (0.37, 2.9e-5);
+        for case in 0..400u64 {
+            let x = edge_values(2 * (n + dof), case);
+            let (mut f, mut v, mut m, mut w) =
+                (D::Vector::ZERO, D::Vector::ZERO, D::Ang::ZERO, D::Ang::ZERO);
+            for k in 0..n {
+                f.set_comp(k, x[k]);
+                v.set_comp(k, x[n + k]);
+            }
+            for k in 0..dof {
+                m.set_comp(k, x[2 * n + k]);
+                w.set_comp(k, x[2 * n + dof + k]);
+            }
+            let alpha = [0.0, 0.1, 0.7][case as usize % 3];
+            let fix = (case % (1 << (n + dof)) as u64) as crate::balls::Fixity;
+            let c = damping_factors(alpha);
+            let sides = damping_sides::<D>(f, v, m, w);
+            let (a, aw) = acceleration::<D>(f, m, (mass, inertia), alpha, fix, sides);
+            for k in 0..n {
+                let fd = if alpha > 0.0 {
+                    damped(f.comp(k), v.comp(k), c)
+                } else {
+                    f.comp(k)
+                };
+                let want = if fix & (1 << k) != 0 { 0.0 } else { fd / mass };
+                assert_eq!(a.comp(k).to_bits(), want.to_bits(), "case {case} force {k}");
+            }
+            for k in 0..dof {
+                let md = if alpha > 0.0 {
+                    damped(m.comp(k), w.comp(k), c)
+                } else {
+                    m.comp(k)
+                };
+                let want = if fix & (1 << (n + k)) != 0 {
+                    0.0
+                } else {
+                    md / inertia
+                };
+                assert_eq!(
+                    aw.comp(k).to_bits(),
+                    want.to_bits(),
+                    "case {case} moment {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn sides_give_the_gathers_accelerations_in_3d() {
+        sides_give_the_gathers_accelerations::<crate::math::D3>();
+    }
+
+    #[test]
+    fn sides_give_the_gathers_accelerations_in_2d() {
+        sides_give_the_gathers_accelerations::<crate::math::D2>();
+    }
 
     /// The picked damping factor gives the bits of f (1 − α sign(f v)) for every sign of f
     /// and v, zeros of both signs, and a NaN.

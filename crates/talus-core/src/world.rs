@@ -26,8 +26,9 @@ use std::time::Instant;
 
 /// Checkpoint header; the last byte is the layout version, raised whenever the serialised
 /// world changes shape (2: force-block contact lists; 3: displacement origins in place of
-/// summed displacements), so that an old file is refused instead of being misread.
-const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK3";
+/// summed displacements; 4: damping sides in place of the last accelerations), so that an
+/// old file is refused instead of being misread.
+const CHECKPOINT_MAGIC: &[u8] = b"TALUSCK4";
 
 /// How the timestep is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -326,6 +327,11 @@ impl<D: Dim> World<D> {
         }
         let t1 = Instant::now();
         self.contacts.free_derived();
+        // The force pass's copies and the reference positions are made again after the
+        // rebuild (the ball arrays hold the state: no drift is pending here), so they need
+        // not be held through its peak of memory.
+        debug_assert!(!self.pending);
+        (self.xr, self.kin, self.ref_pos) = (Vec::new(), Vec::new(), Vec::new());
         let pairs = (self.contacts).find_pairs(&self.balls.pos, &self.balls.radius, skin);
         let t2 = Instant::now();
         // The merge into the pair list is partly serial: the wall candidates, which do not
@@ -766,18 +772,29 @@ impl<D: Dim> World<D> {
         self.xr.resize(n, (D::Vector::ZERO, 0.0));
         self.kin.resize(n, crate::forces::Kin::default());
         let (radius, mass, material) = (&b.radius, &b.mass, &b.material);
+        // The last force evaluation's accelerations, formed again from its forces (see
+        // `Balls::damping_sides`).
+        let (force, moment, inertia) = (&b.force, &b.moment, &b.inertia);
+        let (damp, fixity, sides) = (&b.damp, &b.fixity, &b.damping_sides);
         let max_d2 = b
             .vel
             .par_iter_mut()
             .zip(b.spin.par_iter_mut())
             .zip(b.pos.par_iter_mut())
-            .zip(b.acc.par_iter().zip(b.ang_acc.par_iter()))
             .zip(self.xr.par_iter_mut().zip(self.kin.par_iter_mut()))
             .enumerate()
             .with_min_len(1024)
-            .map(|(k, ((((v, w), x), (a, aw)), (xr, kin)))| {
-                *v += *a * h;
-                *w += *aw * h;
+            .map(|(k, (((v, w), x), (xr, kin)))| {
+                let (a, aw) = crate::forces::acceleration::<D>(
+                    force[k],
+                    moment[k],
+                    (mass[k], inertia[k]),
+                    damp[k],
+                    fixity[k],
+                    sides[k],
+                );
+                *v += a * h;
+                *w += aw * h;
                 *x += *v * dt;
                 *xr = (*x, radius[k]);
                 *kin = crate::forces::Kin::new(*v, *w, mass[k], material[k]);
@@ -959,7 +976,7 @@ impl<D: Dim> World<D> {
             }
             let u = b.force[i].norm();
             su += u;
-            sa += b.force_mag[i];
+            sa += b.force_mag.get(i).copied().unwrap_or(0.0);
             mx = mx.max(u);
             cnt += 1;
         }
@@ -1350,10 +1367,10 @@ mod tests {
         ));
         let mut bytes = w.to_checkpoint();
         assert!(World::<D3>::from_checkpoint(&bytes).is_ok());
-        bytes[CHECKPOINT_MAGIC.len() - 1] = b'2';
+        bytes[CHECKPOINT_MAGIC.len() - 1] = b'3';
         let e = World::<D3>::from_checkpoint(&bytes).err().unwrap();
         assert!(
-            e.contains("layout version 2") && e.contains("version 3"),
+            e.contains("layout version 3") && e.contains("version 4"),
             "{e}"
         );
         let e = World::<D3>::from_checkpoint(b"hello world").err().unwrap();

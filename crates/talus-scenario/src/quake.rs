@@ -161,7 +161,8 @@ pub fn apply_base<D: Dim>(st: &QuakeState, w: &mut World<D>) {
     let a = to_world::<D>(st.acceleration(w.time));
     let b = &mut w.balls;
     for i in 0..b.mass.len() {
-        b.applied_force[i] = a * (-b.mass[i]);
+        let f = a * (-b.mass[i]);
+        b.set_applied_force(i, f);
     }
 }
 

@@ -441,7 +441,7 @@ fn base_acceleration_mode_loads_the_balls_not_the_walls() {
     let a = q.acceleration(w.time - w.dt);
     assert!(a[0].abs() > 0.0);
     for i in 0..w.balls.len() {
-        let f = w.balls.applied_force[i];
+        let f = w.balls.applied_force(i);
         assert!(
             (f.x + w.balls.mass[i] * a[0]).abs() <= 1e-9 * (w.balls.mass[i] * a[0]).abs().max(1.0),
             "{} vs {}",

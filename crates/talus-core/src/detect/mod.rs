@@ -425,6 +425,9 @@ fn half_stencil_pairs<const DIM: usize>(
     // off) past the last ball.
     const PAD: usize = 3;
     let mut rows = std::mem::take(&mut room.rows);
+    // Room for the padding too: growing by it afterwards would double the block.
+    rows.clear();
+    rows.reserve_exact(n + PAD);
     grid.order
         .par_iter()
         .with_min_len(4096)
@@ -436,6 +439,7 @@ fn half_stencil_pairs<const DIM: usize>(
     rows.extend([[0.0; 4]; PAD]);
     let mut order = std::mem::take(&mut room.order);
     order.clear();
+    order.reserve_exact(n + PAD);
     order.extend_from_slice(&grid.order);
     order.extend([0; PAD]);
     // Spent: not held through the search and the sort, near a rebuild's memory peak.

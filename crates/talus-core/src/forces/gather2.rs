@@ -57,6 +57,15 @@ unsafe fn damped2(f: V, v: V, c0: V, c1: V) -> V {
     _mm_mul_pd(f, k)
 }
 
+/// [`crate::forces::damping_sides`] of discs, from the lanes x, y of f and v, and m and w.
+#[inline(always)]
+unsafe fn sides2(f: V, v: V, m: f64, w: f64) -> u16 {
+    let (zero, fv, mw) = (_mm_setzero_pd(), _mm_mul_pd(f, v), m * w);
+    let gt = _mm_movemask_pd(_mm_cmpgt_pd(fv, zero)) as u16;
+    let lt = _mm_movemask_pd(_mm_cmplt_pd(fv, zero)) as u16;
+    gt | lt << 2 | ((mw > 0.0) as u16) << 4 | ((mw < 0.0) as u16) << 5
+}
+
 /// For each 2-bit fixity mask (x, y), the lanes to keep (all bits set) and to zero.
 const FREE: [[i64; 2]; 4] = [[-1, -1], [0, -1], [-1, 0], [0, 0]];
 
@@ -141,7 +150,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
                 }
             }
         }
-        let applied = if g.unused.applied {
+        let applied = if g.unused.applied || ba.applied.is_empty() {
             _mm_setzero_pd()
         } else {
             load2(&ba.applied[o])
@@ -187,8 +196,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             (v, w)
         };
         if !DRIFT {
-            store2(g.acc.get(b), a);
-            *g.ang_acc.get(b) = aw;
+            *g.sides.get(b) = if alpha > 0.0 { sides2(f, v, m, w) } else { 0 };
             store2(g.vel.get(b), vn);
             *g.spin.get(b) = wn;
         }
@@ -237,5 +245,27 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         max_d2: _mm_cvtsd_f64(max_d2),
         bounded: large_lanes == 0,
         max_v2: _mm_cvtsd_f64(max_v2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::damping_sides;
+    use crate::forces::tests::edge_values;
+
+    /// The two-lane sides are `damping_sides`' for discs.
+    #[test]
+    fn sides_in_registers_are_the_scalar_sides() {
+        for case in 0..300u64 {
+            let x = edge_values(6, case);
+            let (f, v) = (DVec2::new(x[0], x[1]), DVec2::new(x[2], x[3]));
+            // SAFETY: SSE2 is part of x86-64.
+            let got = unsafe {
+                let lane = |o: usize| _mm_loadu_pd(x[o..o + 2].as_ptr());
+                sides2(lane(0), lane(2), x[4], x[5])
+            };
+            assert_eq!(got, damping_sides::<D2>(f, v, x[4], x[5]), "case {case}");
+        }
     }
 }

@@ -102,6 +102,16 @@ unsafe fn damped(f: V, v: V, c0: V, c1: V) -> V {
     _mm256_mul_pd(f, k)
 }
 
+/// [`crate::forces::damping_sides`] of spheres, from the lanes x, y, z of f, v, m and w.
+#[inline(always)]
+unsafe fn sides(f: V, v: V, m: V, w: V) -> u16 {
+    let zero = _mm256_setzero_pd();
+    let (fv, mw) = (_mm256_mul_pd(f, v), _mm256_mul_pd(m, w));
+    let gt = |x: V| (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(x, zero)) & 7) as u16;
+    let lt = |x: V| (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(x, zero)) & 7) as u16;
+    gt(fv) | lt(fv) << 3 | gt(mw) << 6 | lt(mw) << 9
+}
+
 /// For each 3-bit fixity mask, the lanes to keep (all bits set) and to zero.
 const FREE: [[i64; 4]; 8] = {
     let mut t = [[0i64; 4]; 8];
@@ -227,7 +237,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         }
         let fg = _mm256_add_pd(
             _mm256_mul_pd(gravity, _mm256_set1_pd(mb)),
-            if g.unused.applied {
+            if g.unused.applied || ba.applied.is_empty() {
                 _mm256_setzero_pd()
             } else {
                 load3(&ba.applied[o])
@@ -273,8 +283,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             (v, w)
         };
         if !DRIFT {
-            store3(g.acc.get(b), a);
-            store3(g.ang_acc.get(b), aw);
+            *g.sides.get(b) = if alpha > 0.0 { sides(f, v, m, w) } else { 0 };
             store3(g.vel.get(b), vn);
             store3(g.spin.get(b), wn);
         }
@@ -318,5 +327,31 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
         max_d2: _mm_cvtsd_f64(max_d2),
         bounded: large_lanes & 0b111 == 0,
         max_v2: _mm_cvtsd_f64(max_v2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::damping_sides;
+    use crate::forces::tests::edge_values;
+
+    /// The four-lane sides are `damping_sides`' for spheres (lane 3 holding anything).
+    #[test]
+    fn sides_in_registers_are_the_scalar_sides() {
+        if !is_x86_feature_detected!("avx2") {
+            return;
+        }
+        for case in 0..300u64 {
+            let x = edge_values(16, case);
+            let vec = |o: usize| DVec3::new(x[o], x[o + 1], x[o + 2]);
+            let (f, v, m, w) = (vec(0), vec(4), vec(8), vec(12));
+            // SAFETY: AVX2 is present.
+            let got = unsafe {
+                let lane = |o: usize| _mm256_loadu_pd(x[o..o + 4].as_ptr());
+                sides(lane(0), lane(4), lane(8), lane(12))
+            };
+            assert_eq!(got, damping_sides::<D3>(f, v, m, w), "case {case}");
+        }
     }
 }

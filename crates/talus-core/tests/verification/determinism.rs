@@ -393,7 +393,7 @@ fn chains_read_the_constants_one_ball_sets() {
     type Set = fn(&mut World<D3>, usize);
     let setups: [(&str, Set); 4] = [
         ("applied force", |w, i| {
-            w.balls.applied_force[i] = DVec3::new(0.0, 0.0, 1.0e-3)
+            w.balls.set_applied_force(i, DVec3::new(0.0, 0.0, 1.0e-3))
         }),
         ("local damping", |w, i| w.balls.damp[i] = 0.7),
         ("fixity", |w, i| w.balls.fixity[i] = 0b001),
@@ -606,7 +606,8 @@ fn sphere_gather_gives_the_plain_gathers_bits() {
             w.balls.vel[i] = DVec3::new(0.0, 0.0, w.balls.vel[i].z);
         }
         for i in (3..w.balls.len()).step_by(11) {
-            w.balls.applied_force[i] = DVec3::new(0.01, -0.02, 0.005 * (i % 3) as f64);
+            w.balls
+                .set_applied_force(i, DVec3::new(0.01, -0.02, 0.005 * (i % 3) as f64));
         }
         w
     };
@@ -725,7 +726,8 @@ fn disc_gather_gives_the_plain_gathers_bits() {
             w.balls.vel[i] = DVec2::new(0.0, w.balls.vel[i].y);
         }
         for i in (3..w.balls.len()).step_by(11) {
-            w.balls.applied_force[i] = DVec2::new(0.01, -0.002 * (i % 3) as f64);
+            w.balls
+                .set_applied_force(i, DVec2::new(0.01, -0.002 * (i % 3) as f64));
         }
         w.walls
             .push(Wall::plane("left", DVec2::new(-0.19, 0.0), DVec2::X, 0));
