@@ -9,6 +9,7 @@ pub mod forces;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 pub mod math;
+mod memory;
 mod shared;
 mod travel;
 pub mod walls;

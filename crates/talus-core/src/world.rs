@@ -362,6 +362,10 @@ impl<D: Dim> World<D> {
         for w in &mut self.walls {
             w.mark_rebuilt();
         }
+        if self.balls.len() >= crate::memory::LARGE {
+            self.contacts.free_room();
+            crate::memory::release();
+        }
         self.rebuilds += 1;
         let r = &mut self.timers.rebuild;
         r.reorder += (t1 - t0).as_secs_f64();

@@ -273,8 +273,11 @@ pub(crate) struct Room {
     /// The search's centres and radii, and balls, in table order.
     rows: Vec<[f64; 4]>,
     order: Vec<u32>,
-    /// The pairs each chunk of the search finds.
-    found: Vec<Vec<(u32, u32)>>,
+    /// The pairs the search finds: each chunk's in its own part of one block (made zeroed,
+    /// so that its pages are faulted in only where written), or in a vector of its own
+    /// where they outgrow that part.
+    found: Vec<(u32, u32)>,
+    spilled: Vec<Vec<(u32, u32)>>,
     /// The counting sort's starts and fill marks (the slot index's fill marks too).
     start: Vec<u32>,
     fill: Vec<u32>,
@@ -368,35 +371,52 @@ fn four_lanes() -> bool {
     false
 }
 
+/// Where a chunk of the search writes its pairs: its part of the found block, then, once
+/// they outgrow it, a vector of its own.
+pub(crate) type ChunkOut<'a> = (&'a mut [(u32, u32)], &'a mut Vec<(u32, u32)>);
+
 /// The pairs that the balls at sorted positions `balls` find with the balls after them in
-/// the half stencil ([`BallGrid::forward_ranges`]), into `out` in the order found:
-/// `test(s, run, dst)` writes ball s's pairs within reach among positions `run` to the
-/// front of `dst`, which has room for the run's candidates and four more, and returns how
-/// many.
+/// the half stencil ([`BallGrid::forward_ranges`]), in the order found, into `part` while
+/// they fit there and into `over` from the first run that does not: returns how many, and
+/// whether they are in `over`. `test(s, run, dst)` writes ball s's pairs within reach among
+/// positions `run` to the front of `dst`, which has room for the run's candidates and four
+/// more, and returns how many.
 #[inline(always)]
 fn chunk_pairs(
     grid: &BallGrid,
     rows: &[[f64; 4]],
     balls: std::ops::Range<usize>,
-    out: &mut Vec<(u32, u32)>,
+    (part, over): ChunkOut<'_>,
     mut test: impl FnMut(usize, (usize, usize), &mut [(u32, u32)]) -> usize,
-) {
-    out.clear();
-    out.resize(found_room(balls.len()), (0, 0));
+) -> (usize, bool) {
     let mut runs = [(0u32, 0u32); 5];
-    let mut len = 0;
+    let (mut len, mut spilled) = (0, false);
     for s in balls {
         let [x, y, z, _] = rows[s];
         let k = grid.forward_ranges(s, [x, y, z], &mut runs);
         for &(t0, t1) in &runs[..k] {
             let (t0, t1) = (t0 as usize, t1 as usize);
-            if out.len() < len + (t1 - t0) + 4 {
-                out.resize(2 * (len + t1 - t0) + 4, (0, 0));
+            let need = len + (t1 - t0) + 4;
+            if !spilled && part.len() < need {
+                over.clear();
+                over.extend_from_slice(&part[..len]);
+                spilled = true;
             }
-            len += test(s, (t0, t1), &mut out[len..]);
+            if spilled && over.len() < need {
+                over.resize(2 * need, (0, 0));
+            }
+            let dst = if spilled {
+                &mut over[len..]
+            } else {
+                &mut part[len..]
+            };
+            len += test(s, (t0, t1), dst);
         }
     }
-    out.truncate(len);
+    if spilled {
+        over.truncate(len);
+    }
+    (len, spilled)
 }
 
 /// The first room for the pairs that a chunk of `balls` balls finds: eight per ball (a dense
@@ -445,39 +465,64 @@ fn half_stencil_pairs<const DIM: usize>(
     // Spent: not held through the search and the sort, near a rebuild's memory peak.
     drop(p3);
     const CHUNK: usize = 1024;
+    let (chunks, per) = (n.div_ceil(CHUNK), found_room(CHUNK));
     let mut found = std::mem::take(&mut room.found);
-    found.resize_with(n.div_ceil(CHUNK), Vec::new);
-    found.par_iter_mut().enumerate().for_each(|(c, out)| {
-        let balls = c * CHUNK..((c + 1) * CHUNK).min(n);
-        #[cfg(target_arch = "x86_64")]
-        if four_lanes {
-            // SAFETY: AVX2 is present (`four_lanes`); rows and order hold PAD entries of
-            // padding.
-            return unsafe { search4::found::<DIM>(grid, &rows, &order, balls, skin, out) };
-        }
-        chunk_pairs(grid, &rows, balls, out, |s, (t0, t1), dst| {
-            let [xs, ys, zs, rs] = rows[s];
-            let a = order[s];
-            // Whether a neighbour is within reach is a coin toss in a packing: every
-            // candidate is written, and only those within reach are counted.
-            let mut m = 0;
-            for q in 0..t1 - t0 {
-                let [xt, yt, zt, rt] = rows[t0 + q];
-                let b = order[t0 + q];
-                dst[m] = (a.min(b), a.max(b));
-                m += within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
+    if found.len() < chunks * per {
+        // Zeroed memory of a fresh mapping is not touched until written: a chunk's unused
+        // room costs no resident memory.
+        found = vec![(0, 0); chunks * per];
+    }
+    let mut spilled = std::mem::take(&mut room.spilled);
+    spilled.resize_with(chunks, Vec::new);
+    let mut lens = vec![(0, false); chunks];
+    found[..chunks * per]
+        .par_chunks_mut(per)
+        .zip(spilled.par_iter_mut())
+        .zip(lens.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, ((part, over), len))| {
+            let balls = c * CHUNK..((c + 1) * CHUNK).min(n);
+            #[cfg(target_arch = "x86_64")]
+            if four_lanes {
+                // SAFETY: AVX2 is present (`four_lanes`); rows and order hold PAD entries
+                // of padding.
+                *len = unsafe {
+                    search4::found::<DIM>(grid, &rows, &order, balls, skin, (part, over))
+                };
+                return;
             }
-            m
+            *len = chunk_pairs(grid, &rows, balls, (part, over), |s, (t0, t1), dst| {
+                let [xs, ys, zs, rs] = rows[s];
+                let a = order[s];
+                // Whether a neighbour is within reach is a coin toss in a packing: every
+                // candidate is written, and only those within reach are counted.
+                let mut m = 0;
+                for q in 0..t1 - t0 {
+                    let [xt, yt, zt, rt] = rows[t0 + q];
+                    let b = order[t0 + q];
+                    dst[m] = (a.min(b), a.max(b));
+                    m += within_reach::<DIM>([xt - xs, yt - ys, zt - zs], rs, rt, skin) as usize;
+                }
+                m
+            });
         });
-    });
+    let parts: Vec<&[(u32, u32)]> = (lens.iter().enumerate())
+        .map(|(c, &(len, over))| {
+            if over {
+                &spilled[c][..]
+            } else {
+                &found[c * per..c * per + len]
+            }
+        })
+        .collect();
     (room.rows, room.order) = (rows, order);
     emptied(&mut room.rows);
     emptied(&mut room.order);
     // Counting sort by first ball, found order kept within one; then each ball's few
     // partners sorted.
     let mut start = reused(&mut room.start, n + 1, 0);
-    for part in &found {
-        for &(i, _) in part {
+    for part in &parts {
+        for &(i, _) in *part {
             start[i as usize + 1] += 1;
         }
     }
@@ -488,16 +533,22 @@ fn half_stencil_pairs<const DIM: usize>(
     let mut pairs = reused(&mut room.pairs, total, (0, 0));
     let mut fill = std::mem::take(&mut room.fill);
     fill.clone_from(&start);
-    for part in &found {
-        for &p in part {
+    for part in &parts {
+        for &p in *part {
             pairs[fill[p.0 as usize] as usize] = p;
             fill[p.0 as usize] += 1;
         }
     }
+    drop(parts);
     room.fill = fill;
     emptied(&mut room.fill);
-    emptied_all(&mut found);
+    // (Kept whole where small: its contents are written before they are read.)
+    if found.len() * std::mem::size_of::<(u32, u32)>() > KEEP_BYTES {
+        found = Vec::new();
+    }
     room.found = found;
+    emptied_all(&mut spilled);
+    room.spilled = spilled;
     const SORT_BALLS: usize = 4096;
     let mut pieces = Vec::with_capacity(n.div_ceil(SORT_BALLS));
     let mut rest = &mut pairs[..];
@@ -658,6 +709,13 @@ impl<D: Dim> BallContacts<D> {
     /// serves such blocks from its heap, and one freed there is given back and faulted in
     /// afresh by the next rebuild (flow20k: about 540 page faults per rebuild, most of the
     /// slot index's time). Larger ones, which hold the memory peak up, are freed.
+    /// Drop the rebuilds' working memory: the room and the carried pairs' copies.
+    pub(crate) fn free_room(&mut self) {
+        self.room = Room::default();
+        self.carried_keys = Vec::new();
+        self.carried_hist = Vec::new();
+    }
+
     pub(crate) fn free_derived(&mut self) {
         emptied(&mut self.out);
         emptied(&mut self.xslot);
@@ -1083,6 +1141,15 @@ mod tests {
                             &want,
                             &format!("dim {dim}, width {wide}, four lanes {four}"),
                         );
+                    }
+                    if wide < 0.1 && dim == 3 {
+                        // Crowded: more pairs per ball than a chunk's part of the found
+                        // block holds, so chunks spill into vectors of their own (and
+                        // still find every pair, as above).
+                        let mut fresh = Room::default();
+                        let _ = half_stencil_pairs::<3>(&mut fresh, &grid, cow(), &rad, skin, true);
+                        let spilled = fresh.spilled.iter().any(|v| v.capacity() > 0);
+                        assert!(spilled, "no chunk spilled");
                     }
                 }
             }

@@ -107,8 +107,8 @@ pub(super) unsafe fn found<const DIM: usize>(
     order: &[u32],
     balls: std::ops::Range<usize>,
     skin: f64,
-    out: &mut Vec<(u32, u32)>,
-) {
+    out: super::ChunkOut<'_>,
+) -> (usize, bool) {
     super::chunk_pairs(grid, rows, balls, out, |s, run, dst| {
         test_run::<DIM>(order[s], rows[s], rows, order, run, skin, dst)
     })
