@@ -328,10 +328,13 @@ impl<D: Dim> World<D> {
         let t1 = Instant::now();
         self.contacts.free_derived();
         // The force pass's copies and the reference positions are made again after the
-        // rebuild (the ball arrays hold the state: no drift is pending here), so they need
-        // not be held through its peak of memory.
+        // rebuild (the ball arrays hold the state: no drift is pending here), so a large
+        // model need not hold them through its peak of memory. (A small model's are blocks
+        // of the allocator's heaps, which would keep them anyway; see `memory`.)
         debug_assert!(!self.pending);
-        (self.xr, self.kin, self.ref_pos) = (Vec::new(), Vec::new(), Vec::new());
+        if self.balls.len() >= crate::memory::LARGE {
+            (self.xr, self.kin, self.ref_pos) = (Vec::new(), Vec::new(), Vec::new());
+        }
         let pairs = (self.contacts).find_pairs(&self.balls.pos, &self.balls.radius, skin);
         let t2 = Instant::now();
         // The merge into the pair list is partly serial: the wall candidates, which do not
