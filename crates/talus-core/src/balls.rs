@@ -24,15 +24,22 @@ pub struct Balls<D: Dim> {
     pub density: Vec<f64>,
     /// Mass [kg] (2D: disc of unit thickness).
     pub mass: Vec<f64>,
-    /// Moment of inertia [kg·m²].
-    pub inertia: Vec<f64>,
+    /// Moment of inertia [kg·m²]: one per ball, or empty while every ball is a solid one
+    /// (I = f m r², formed when asked with the same bits: [`Balls::inertia`]); the first
+    /// [`Balls::set_inertia`] makes it.
+    pub(crate) inertia: Vec<f64>,
     /// Material index into the contact table.
     pub material: Vec<u16>,
     /// User group (layers, regions).
     pub group: Vec<u16>,
     pub fixity: Vec<Fixity>,
-    /// Local (Cundall) damping coefficient α per ball.
-    pub damp: Vec<f64>,
+    /// Local (Cundall) damping coefficient α per ball: one per ball, or empty while every
+    /// ball has `damp_all` (the usual case: one coefficient for the model, set at any time;
+    /// 0 for a new ball).
+    /// Read and write them with [`Balls::damping`], [`Balls::set_damping`] and
+    /// [`Balls::set_damping_all`].
+    pub(crate) damp: Vec<f64>,
+    pub(crate) damp_all: f64,
     /// Where each ball was at the last displacement reset [m]: its displacement is
     /// `pos − disp_origin` ([`Balls::disp`]), formed when asked rather than summed every
     /// cycle. (Moving a ball by hand moves its displacement with it.)
@@ -55,6 +62,16 @@ pub struct Balls<D: Dim> {
     pub(crate) next_id: u32,
 }
 
+/// Ball k's moment of inertia from `inertia` (one per ball), or a solid ball's
+/// f m r² (`Dim::INERTIA_FACTOR`, the bits [`Balls::add`] gives) where it is empty.
+#[inline(always)]
+pub(crate) fn solid_or<D: Dim>(inertia: &[f64], mass: &[f64], radius: &[f64], k: usize) -> f64 {
+    match inertia.get(k) {
+        Some(&i) => i,
+        None => D::INERTIA_FACTOR * mass[k] * radius[k] * radius[k],
+    }
+}
+
 impl<D: Dim> Default for Balls<D> {
     fn default() -> Self {
         Self {
@@ -70,6 +87,7 @@ impl<D: Dim> Default for Balls<D> {
             group: vec![],
             fixity: vec![],
             damp: vec![],
+            damp_all: 0.0,
             disp_origin: vec![],
             applied_force: vec![],
             force: vec![],
@@ -107,6 +125,11 @@ impl<D: Dim> Balls<D> {
             "ball radius must be positive"
         );
         let m = density * D::ball_volume(radius);
+        // A new ball starts undamped: where the others share a nonzero coefficient, each
+        // gets its own.
+        if self.damp.is_empty() && self.damp_all.to_bits() != 0 {
+            self.damp = vec![self.damp_all; self.len()];
+        }
         let id = self.next_id;
         self.next_id += 1;
         self.id.push(id);
@@ -116,11 +139,15 @@ impl<D: Dim> Balls<D> {
         self.radius.push(radius);
         self.density.push(density);
         self.mass.push(m);
-        self.inertia.push(D::INERTIA_FACTOR * m * radius * radius);
+        if !self.inertia.is_empty() {
+            self.inertia.push(D::INERTIA_FACTOR * m * radius * radius);
+        }
         self.material.push(material);
         self.group.push(0);
         self.fixity.push(0);
-        self.damp.push(0.0);
+        if !self.damp.is_empty() {
+            self.damp.push(0.0);
+        }
         self.disp_origin.push(pos);
         if !self.applied_force.is_empty() {
             self.applied_force.push(D::Vector::ZERO);
@@ -138,7 +165,9 @@ impl<D: Dim> Balls<D> {
     pub fn set_radius(&mut self, i: usize, r: f64) {
         self.radius[i] = r;
         self.mass[i] = self.density[i] * D::ball_volume(r);
-        self.inertia[i] = D::INERTIA_FACTOR * self.mass[i] * r * r;
+        if !self.inertia.is_empty() {
+            self.inertia[i] = D::INERTIA_FACTOR * self.mass[i] * r * r;
+        }
     }
 
     /// Index of the ball with permanent id `id` (linear search; build a map for many look-ups).
@@ -164,6 +193,46 @@ impl<D: Dim> Balls<D> {
         } else {
             self.fixity[i] &= !bit
         }
+    }
+
+    /// Ball i's local damping coefficient α.
+    pub fn damping(&self, i: usize) -> f64 {
+        assert!(i < self.len(), "ball index {i} out of range");
+        self.damp.get(i).copied().unwrap_or(self.damp_all)
+    }
+
+    /// Set ball i's local damping coefficient α (the first one that differs from the
+    /// others' makes the array, one per ball).
+    pub fn set_damping(&mut self, i: usize, alpha: f64) {
+        assert!(i < self.len(), "ball index {i} out of range");
+        if self.damp.is_empty() {
+            if alpha.to_bits() == self.damp_all.to_bits() {
+                return;
+            }
+            self.damp = vec![self.damp_all; self.len()];
+        }
+        self.damp[i] = alpha;
+    }
+
+    /// Give every ball the local damping coefficient α (one added later starts at 0).
+    pub fn set_damping_all(&mut self, alpha: f64) {
+        self.damp = Vec::new();
+        self.damp_all = alpha;
+    }
+
+    /// Ball i's moment of inertia [kg·m²] (a solid ball's unless set).
+    pub fn inertia(&self, i: usize) -> f64 {
+        solid_or::<D>(&self.inertia, &self.mass, &self.radius, i)
+    }
+
+    /// Set ball i's moment of inertia [kg·m²] (the first one set makes the array, one per
+    /// ball, of solid balls' inertias but for this one).
+    pub fn set_inertia(&mut self, i: usize, inertia: f64) {
+        assert!(i < self.len(), "ball index {i} out of range");
+        if self.inertia.is_empty() {
+            self.inertia = (0..self.len()).map(|k| self.inertia(k)).collect();
+        }
+        self.inertia[i] = inertia;
     }
 
     /// The force applied to ball i [N] (zero unless set).
@@ -217,11 +286,15 @@ impl<D: Dim> Balls<D> {
         filt(&mut self.radius, keep);
         filt(&mut self.density, keep);
         filt(&mut self.mass, keep);
-        filt(&mut self.inertia, keep);
+        if !self.inertia.is_empty() {
+            filt(&mut self.inertia, keep);
+        }
         filt(&mut self.material, keep);
         filt(&mut self.group, keep);
         filt(&mut self.fixity, keep);
-        filt(&mut self.damp, keep);
+        if !self.damp.is_empty() {
+            filt(&mut self.damp, keep);
+        }
         filt(&mut self.disp_origin, keep);
         if !self.applied_force.is_empty() {
             filt(&mut self.applied_force, keep);
@@ -248,11 +321,15 @@ impl<D: Dim> Balls<D> {
         p(&mut self.radius, order);
         p(&mut self.density, order);
         p(&mut self.mass, order);
-        p(&mut self.inertia, order);
+        if !self.inertia.is_empty() {
+            p(&mut self.inertia, order);
+        }
         p(&mut self.material, order);
         p(&mut self.group, order);
         p(&mut self.fixity, order);
-        p(&mut self.damp, order);
+        if !self.damp.is_empty() {
+            p(&mut self.damp, order);
+        }
         p(&mut self.disp_origin, order);
         if !self.applied_force.is_empty() {
             p(&mut self.applied_force, order);
@@ -272,7 +349,7 @@ impl<D: Dim> Balls<D> {
 
     /// Rotational kinetic energy Σ½Iω² [J].
     pub fn kinetic_energy_rotational(&self) -> f64 {
-        crate::math::det_sum_n(self.len(), |i| 0.5 * self.inertia[i] * self.spin[i].norm2())
+        crate::math::det_sum_n(self.len(), |i| 0.5 * self.inertia(i) * self.spin[i].norm2())
     }
 }
 
@@ -288,11 +365,11 @@ mod tests {
         b2.add(DVec2::ZERO, 0.5, 2000.0, 0);
         let m = 2000.0 * std::f64::consts::PI * 0.25;
         assert!((b2.mass[0] - m).abs() < 1e-12 * m);
-        assert!((b2.inertia[0] - 0.5 * m * 0.25).abs() < 1e-12 * m);
+        assert!((b2.inertia(0) - 0.5 * m * 0.25).abs() < 1e-12 * m);
         let mut b3 = Balls::<D3>::default();
         b3.add(DVec3::ZERO, 0.005, 2500.0, 0);
         // The peers' sphere: m = 1.309e-3 kg.
         assert!((b3.mass[0] - 1.309e-3).abs() < 1e-6);
-        assert!((b3.inertia[0] - 0.4 * b3.mass[0] * 0.005f64.powi(2)).abs() < 1e-18);
+        assert!((b3.inertia(0) - 0.4 * b3.mass[0] * 0.005f64.powi(2)).abs() < 1e-18);
     }
 }

@@ -1469,6 +1469,8 @@ struct BlockArrays<'a, D: Dim> {
     material: &'a [u16],
     applied: &'a [D::Vector],
     damp: &'a [f64],
+    /// Every ball's coefficient where `damp` is empty.
+    damp_all: f64,
     fixity: &'a [u8],
     /// Per ball and one past the last: the first of its shares from earlier blocks.
     xstart: &'a [u32],
@@ -1479,6 +1481,15 @@ struct BlockArrays<'a, D: Dim> {
 }
 
 impl<'a, D: Dim> BlockArrays<'a, D> {
+    /// The local damping coefficient of the range's ball o.
+    #[inline(always)]
+    fn damping(&self, o: usize) -> f64 {
+        match self.damp.get(o) {
+            Some(&a) => a,
+            None => self.damp_all,
+        }
+    }
+
     /// What the loops in vector registers rely on, so that their indices need no check of
     /// their own: every per-ball array cut to the `len` balls of the range, the shares from
     /// earlier blocks within the `out` slots, the wall starts there with `walls`, and the
@@ -1486,7 +1497,8 @@ impl<'a, D: Dim> BlockArrays<'a, D> {
     #[inline(always)]
     fn assert_cut(&self, len: usize, out: usize, walls: bool, refp: bool) {
         assert!(self.xstart.len() == len + 1 && self.xstart[len] as usize <= out);
-        assert!(self.damp.len() == len && self.fixity.len() == len && self.inertia.len() == len);
+        assert!((self.damp.len() == len || self.damp.is_empty()) && self.fixity.len() == len);
+        assert!(self.inertia.len() == len || self.inertia.is_empty());
         assert!(self.applied.len() == len || self.applied.is_empty());
         assert!(self.radius.len() == len && self.mass.len() == len);
         assert!(self.material.len() == len);
@@ -1499,14 +1511,23 @@ impl<'a, D: Dim> BlockArrays<'a, D> {
         BlockArrays {
             radius: &b.radius[range.clone()],
             mass: &b.mass[range.clone()],
-            inertia: &b.inertia[range.clone()],
+            inertia: if b.inertia.is_empty() {
+                &[]
+            } else {
+                &b.inertia[range.clone()]
+            },
             material: &b.material[range.clone()],
             applied: if b.applied_force.is_empty() {
                 &[]
             } else {
                 &b.applied_force[range.clone()]
             },
-            damp: &b.damp[range.clone()],
+            damp: if b.damp.is_empty() {
+                &[]
+            } else {
+                &b.damp[range.clone()]
+            },
+            damp_all: b.damp_all,
             fixity: &b.fixity[range.clone()],
             xstart: &g.contacts.xstart[range.start..end + 1],
             wstart: if g.wstart.len() == n + 1 {
@@ -1631,13 +1652,18 @@ fn gather_block<
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = ba.damp[o];
+        let alpha = ba.damping(o);
         let sides = if alpha > 0.0 {
             damping_sides::<D>(f, v, m, w)
         } else {
             0
         };
-        let (a, aw) = acceleration::<D>(f, m, (mb, ba.inertia[o]), alpha, ba.fixity[o], sides);
+        // (No inertias stored: every ball's is a solid one's, formed as `Balls::add` does.)
+        let inertia = match ba.inertia.get(o) {
+            Some(&i) => i,
+            None => D::INERTIA_FACTOR * mb * r * r,
+        };
+        let (a, aw) = acceleration::<D>(f, m, (mb, inertia), alpha, ba.fixity[o], sides);
         let (vn, wn) = if p.kick != 0.0 {
             (v + a * p.kick, w + aw * p.kick)
         } else {

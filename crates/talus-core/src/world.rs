@@ -782,7 +782,9 @@ impl<D: Dim> World<D> {
         // The last force evaluation's accelerations, formed again from its forces (see
         // `Balls::damping_sides`).
         let (force, moment, inertia) = (&b.force, &b.moment, &b.inertia);
-        let (damp, fixity, sides) = (&b.damp, &b.fixity, &b.damping_sides);
+        let inertia_of = |k: usize| crate::balls::solid_or::<D>(inertia, mass, radius, k);
+        let (damp, damp_all) = (&b.damp, b.damp_all);
+        let (fixity, sides) = (&b.fixity, &b.damping_sides);
         let max_d2 = b
             .vel
             .par_iter_mut()
@@ -795,8 +797,8 @@ impl<D: Dim> World<D> {
                 let (a, aw) = crate::forces::acceleration::<D>(
                     force[k],
                     moment[k],
-                    (mass[k], inertia[k]),
-                    damp[k],
+                    (mass[k], inertia_of(k)),
+                    damp.get(k).copied().unwrap_or(damp_all),
                     fixity[k],
                     sides[k],
                 );
@@ -919,10 +921,17 @@ impl<D: Dim> World<D> {
                     .applied_force
                     .iter()
                     .all(|f| (0..D::N).all(|k| f.comp(k).to_bits() == 0)),
-                damping: !b.damp.iter().any(|a| *a > 0.0),
+                // (Where every ball shares one coefficient, that one.)
+                damping: !if b.damp.is_empty() {
+                    b.damp_all > 0.0
+                } else {
+                    b.damp.iter().any(|a| *a > 0.0)
+                },
                 fixity: b.fixity.iter().all(|f| *f == 0),
-                solid_inertia: (b.inertia.iter().zip(&b.mass).zip(&b.radius))
-                    .all(|((i, m), r)| i.to_bits() == (D::INERTIA_FACTOR * m * r * r).to_bits()),
+                solid_inertia: b.inertia.is_empty()
+                    || (b.inertia.iter().zip(&b.mass).zip(&b.radius)).all(|((i, m), r)| {
+                        i.to_bits() == (D::INERTIA_FACTOR * m * r * r).to_bits()
+                    }),
             }
         } else {
             Default::default()
@@ -936,14 +945,15 @@ impl<D: Dim> World<D> {
         let within = |x: &f64| (TINY..=BOUND).contains(x);
         b.radius.iter().all(|r| *r <= BOUND)
             && b.mass.iter().all(within)
-            && b.inertia.iter().all(within)
+            && (0..b.len()).all(|i| within(&b.inertia(i)))
             && b.damp.iter().all(|a| a.abs() <= 1024.0)
+            && b.damp_all.abs() <= 1024.0
             && b.applied_force.iter().all(|f| within_bound(*f))
     }
 
     /// Set the local damping coefficient α of every ball (any time).
     pub fn set_local_damping(&mut self, alpha: f64) {
-        self.balls.damp.iter_mut().for_each(|d| *d = alpha);
+        self.balls.set_damping_all(alpha);
     }
 
     /// Zero all translational and angular velocities (`model calm`); fixed degrees of freedom
@@ -1161,7 +1171,7 @@ impl<D: Dim> World<D> {
                 dt = dt.min((b.mass[i] / ktm).sqrt());
             }
             if krm > 0.0 {
-                dt = dt.min((b.inertia[i] / krm).sqrt());
+                dt = dt.min((b.inertia(i) / krm).sqrt());
             }
         }
         if dt.is_finite() {

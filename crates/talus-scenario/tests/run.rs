@@ -55,7 +55,10 @@ fn build_fills_settles_and_prepares_the_run() {
         w.balls.displacements().all(|d| d.norm() == 0.0),
         "displacements reset"
     );
-    assert!(w.balls.damp.iter().all(|&a| a == 0.0), "run damping");
+    assert!(
+        (0..w.balls.len()).all(|i| w.balls.damping(i) == 0.0),
+        "run damping"
+    );
     assert!(w.balls.fixity.iter().all(|&f| f == 0), "rotations freed");
     // The depth layer: the top metre became `soft` (group `top`), the rest stayed `rock`.
     let soft = sc.material_index("soft").unwrap();

@@ -168,7 +168,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = if g.unused.damping { 0.0 } else { ba.damp[o] };
+        let alpha = if g.unused.damping { 0.0 } else { ba.damping(o) };
         let fix = if g.unused.fixity { 0 } else { ba.fixity[o] };
         let (mut fd, mut md) = (f, m);
         if alpha > 0.0 {
@@ -177,7 +177,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             md = damped(m, w, damping_factors(alpha));
         }
         let mut a = _mm_div_pd(fd, _mm_set1_pd(mb));
-        let inertia = if g.unused.solid_inertia {
+        let inertia = if g.unused.solid_inertia || ba.inertia.is_empty() {
             <D2 as crate::math::Dim>::INERTIA_FACTOR * mb * r * r
         } else {
             ba.inertia[o]

@@ -255,7 +255,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             }
         }
         // Local damping per degree of freedom: F_i (1 − α sign(F_i v_i)).
-        let alpha = if g.unused.damping { 0.0 } else { ba.damp[o] };
+        let alpha = if g.unused.damping { 0.0 } else { ba.damping(o) };
         let fix = if g.unused.fixity { 0 } else { ba.fixity[o] };
         let (mut fd, mut md) = (f, m);
         if alpha > 0.0 {
@@ -264,7 +264,7 @@ pub(super) unsafe fn gather_block<const MAG: bool, const COMMIT: bool, const DRI
             md = damped(m, w, c0, c1);
         }
         let mut a = _mm256_div_pd(fd, _mm256_set1_pd(mb));
-        let inertia = if g.unused.solid_inertia {
+        let inertia = if g.unused.solid_inertia || ba.inertia.is_empty() {
             <D3 as crate::math::Dim>::INERTIA_FACTOR * mb * r * r
         } else {
             ba.inertia[o]

@@ -395,9 +395,12 @@ fn chains_read_the_constants_one_ball_sets() {
         ("applied force", |w, i| {
             w.balls.set_applied_force(i, DVec3::new(0.0, 0.0, 1.0e-3))
         }),
-        ("local damping", |w, i| w.balls.damp[i] = 0.7),
+        ("local damping", |w, i| w.balls.set_damping(i, 0.7)),
         ("fixity", |w, i| w.balls.fixity[i] = 0b001),
-        ("moment of inertia", |w, i| w.balls.inertia[i] *= 1.5),
+        ("moment of inertia", |w, i| {
+            let inertia = w.balls.inertia(i);
+            w.balls.set_inertia(i, 1.5 * inertia)
+        }),
     ];
     for (what, set) in setups {
         let make = || {
