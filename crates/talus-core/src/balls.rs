@@ -270,6 +270,7 @@ impl<D: Dim> Balls<D> {
     /// Remove balls for which `keep` is false; returns the number removed. Contacts must be
     /// rebuilt afterwards (the world does this).
     pub(crate) fn retain(&mut self, keep: &[bool]) -> usize {
+        // (An array kept only where used may be empty: it stays so.)
         fn filt<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = 0;
             v.retain(|_| {
@@ -286,31 +287,27 @@ impl<D: Dim> Balls<D> {
         filt(&mut self.radius, keep);
         filt(&mut self.density, keep);
         filt(&mut self.mass, keep);
-        if !self.inertia.is_empty() {
-            filt(&mut self.inertia, keep);
-        }
+        filt(&mut self.inertia, keep);
         filt(&mut self.material, keep);
         filt(&mut self.group, keep);
         filt(&mut self.fixity, keep);
-        if !self.damp.is_empty() {
-            filt(&mut self.damp, keep);
-        }
+        filt(&mut self.damp, keep);
         filt(&mut self.disp_origin, keep);
-        if !self.applied_force.is_empty() {
-            filt(&mut self.applied_force, keep);
-        }
+        filt(&mut self.applied_force, keep);
         filt(&mut self.force, keep);
         filt(&mut self.moment, keep);
         filt(&mut self.damping_sides, keep);
-        if !self.force_mag.is_empty() {
-            filt(&mut self.force_mag, keep);
-        }
+        filt(&mut self.force_mag, keep);
         before - self.len()
     }
 
     /// Reorder the balls: new index k holds old ball `order[k]`.
     pub(crate) fn permute(&mut self, order: &[u32]) {
+        // (An array kept only where used may be empty: it stays so.)
         fn p<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            if v.is_empty() {
+                return;
+            }
             let old = std::mem::take(v);
             *v = order.iter().map(|&o| old[o as usize]).collect();
         }
@@ -321,25 +318,17 @@ impl<D: Dim> Balls<D> {
         p(&mut self.radius, order);
         p(&mut self.density, order);
         p(&mut self.mass, order);
-        if !self.inertia.is_empty() {
-            p(&mut self.inertia, order);
-        }
+        p(&mut self.inertia, order);
         p(&mut self.material, order);
         p(&mut self.group, order);
         p(&mut self.fixity, order);
-        if !self.damp.is_empty() {
-            p(&mut self.damp, order);
-        }
+        p(&mut self.damp, order);
         p(&mut self.disp_origin, order);
-        if !self.applied_force.is_empty() {
-            p(&mut self.applied_force, order);
-        }
+        p(&mut self.applied_force, order);
         p(&mut self.force, order);
         p(&mut self.moment, order);
         p(&mut self.damping_sides, order);
-        if !self.force_mag.is_empty() {
-            p(&mut self.force_mag, order);
-        }
+        p(&mut self.force_mag, order);
     }
 
     /// Translational kinetic energy Σ½mv² [J].
