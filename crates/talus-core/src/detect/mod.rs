@@ -9,6 +9,7 @@ mod search4;
 
 use crate::contact::{ContactExtra, ContactHistory};
 use crate::math::{Dim, Vector};
+use crate::shared::SharedMut;
 use crate::walls::Wall;
 use grid::BallGrid;
 use rayon::prelude::*;
@@ -278,8 +279,7 @@ pub(crate) struct Room {
     /// where they outgrow that part.
     found: Vec<(u32, u32)>,
     spilled: Vec<Vec<(u32, u32)>>,
-    /// The counting sort's starts and fill marks (the slot index's fill marks too).
-    start: Vec<u32>,
+    /// The slot index's fill marks.
     fill: Vec<u32>,
     /// The sorted candidates, lent to the merge and given back after it.
     pairs: Vec<(u32, u32)>,
@@ -518,30 +518,8 @@ fn half_stencil_pairs<const DIM: usize>(
     (room.rows, room.order) = (rows, order);
     emptied(&mut room.rows);
     emptied(&mut room.order);
-    // Counting sort by first ball, found order kept within one; then each ball's few
-    // partners sorted.
-    let mut start = reused(&mut room.start, n + 1, 0);
-    for part in &parts {
-        for &(i, _) in *part {
-            start[i as usize + 1] += 1;
-        }
-    }
-    for b in 0..n {
-        start[b + 1] += start[b];
-    }
-    let total = start[n] as usize;
-    let mut pairs = reused(&mut room.pairs, total, (0, 0));
-    let mut fill = std::mem::take(&mut room.fill);
-    fill.clone_from(&start);
-    for part in &parts {
-        for &p in *part {
-            pairs[fill[p.0 as usize] as usize] = p;
-            fill[p.0 as usize] += 1;
-        }
-    }
+    let pairs = sort_by_first_ball(&mut room.pairs, &parts, n);
     drop(parts);
-    room.fill = fill;
-    emptied(&mut room.fill);
     // (Kept whole where small: its contents are written before they are read.)
     if found.len() * std::mem::size_of::<(u32, u32)>() > KEEP_BYTES {
         found = Vec::new();
@@ -549,24 +527,90 @@ fn half_stencil_pairs<const DIM: usize>(
     room.found = found;
     emptied_all(&mut spilled);
     room.spilled = spilled;
-    const SORT_BALLS: usize = 4096;
-    let mut pieces = Vec::with_capacity(n.div_ceil(SORT_BALLS));
+    pairs
+}
+
+/// The balls of one range of first balls in the sort of the pair candidates
+/// ([`sort_by_first_ball`]); a power of two, so that a ball's range is a shift.
+const SORT_BALLS: usize = 4096;
+
+/// The pairs of `parts` (i < j, each pair once, over balls 0..n), sorted by (i, j), in the
+/// memory of `into`. The pairs are dealt to ranges of [`SORT_BALLS`] first balls, the parts
+/// in parallel, each at its own place in each range (found from every part's count per
+/// range); then each range is sorted, the ranges in parallel: by first ball with a counting
+/// sort, and each ball's few partners in place. The pairs being distinct, the sorted list
+/// is the same whatever order they reached their range in.
+fn sort_by_first_ball(
+    into: &mut Vec<(u32, u32)>,
+    parts: &[&[(u32, u32)]],
+    n: usize,
+) -> Vec<(u32, u32)> {
+    let ranges = n.div_ceil(SORT_BALLS);
+    let range_of = |p: &(u32, u32)| p.0 as usize / SORT_BALLS;
+    // Each part's count per range, then, in place, where its pairs of each range go.
+    let mut at: Vec<Vec<usize>> = parts
+        .par_iter()
+        .map(|part| {
+            let mut c = vec![0; ranges];
+            for p in *part {
+                c[range_of(p)] += 1;
+            }
+            c
+        })
+        .collect();
+    let mut first = vec![0; ranges + 1];
+    for r in 0..ranges {
+        let mut next = first[r];
+        for c in &mut at {
+            (c[r], next) = (next, next + c[r]);
+        }
+        first[r + 1] = next;
+    }
+    let total = first[ranges];
+    let mut pairs = std::mem::take(into);
+    pairs.clear();
+    pairs.reserve_exact(total);
+    {
+        let dealt = SharedMut::new(&mut pairs.spare_capacity_mut()[..total]);
+        parts.par_iter().zip(&mut at).for_each(|(part, at)| {
+            for p in *part {
+                let r = range_of(p);
+                // SAFETY: the places of each part's pairs of each range are its own
+                // (`at`), so every place is written by one task once.
+                unsafe { dealt.get(at[r]).write(*p) };
+                at[r] += 1;
+            }
+        });
+    }
+    // SAFETY: the parts' places cover 0..total (their counts sum to it), each written.
+    unsafe { pairs.set_len(total) };
+    let mut slices = Vec::with_capacity(ranges);
     let mut rest = &mut pairs[..];
-    for b0 in (0..n).step_by(SORT_BALLS) {
-        let b1 = (b0 + SORT_BALLS).min(n);
-        let (piece, tail) = rest.split_at_mut((start[b1] - start[b0]) as usize);
-        pieces.push((b0..b1, piece));
+    for r in 0..ranges {
+        let (range, tail) = rest.split_at_mut(first[r + 1] - first[r]);
+        slices.push((r * SORT_BALLS, range));
         rest = tail;
     }
-    pieces.into_par_iter().for_each(|(balls, piece)| {
-        let base = start[balls.start];
-        for b in balls {
-            let (s, e) = ((start[b] - base) as usize, (start[b + 1] - base) as usize);
-            piece[s..e].sort_unstable_by_key(|p| p.1);
+    slices.into_par_iter().for_each(|(b0, range)| {
+        let mut start = vec![0u32; SORT_BALLS + 1];
+        for p in range.iter() {
+            start[p.0 as usize - b0 + 1] += 1;
         }
+        for b in 0..SORT_BALLS {
+            start[b + 1] += start[b];
+        }
+        let mut sorted = vec![(0, 0); range.len()];
+        let mut fill = start.clone();
+        for p in range.iter() {
+            let b = p.0 as usize - b0;
+            sorted[fill[b] as usize] = *p;
+            fill[b] += 1;
+        }
+        for b in 0..SORT_BALLS {
+            sorted[start[b] as usize..start[b + 1] as usize].sort_unstable_by_key(|p| p.1);
+        }
+        range.copy_from_slice(&sorted);
     });
-    room.start = start;
-    emptied(&mut room.start);
     pairs
 }
 
@@ -1153,6 +1197,50 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The sort of the candidates by first ball: over several ranges of first balls (the
+    /// last one short), parts in any order, with pairs of one range in many parts and parts
+    /// spanning ranges, gives the pairs sorted by (i, j), as a plain sort does; into memory
+    /// too small or larger than it needs alike.
+    #[test]
+    fn candidates_sort_by_first_ball_over_many_ranges() {
+        let mut g = crate::forces::testkit::Rng(777);
+        let n = 2 * SORT_BALLS + 1234;
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for i in 0..n as u32 - 1 {
+            // Zero to nine partners after i, some far (in a later range), none twice.
+            let mut js: Vec<u32> = (0..(10.0 * g.next()) as u32)
+                .map(|_| i + 1 + ((n as u32 - i - 1) as f64 * g.next() * g.next()) as u32)
+                .map(|j| j.min(n as u32 - 1))
+                .collect();
+            js.sort_unstable();
+            js.dedup();
+            pairs.extend(js.into_iter().map(|j| (i, j)));
+        }
+        let mut want = pairs.clone();
+        want.sort_unstable();
+        // Shuffled, then cut into parts of uneven lengths (some empty).
+        for k in (1..pairs.len()).rev() {
+            pairs.swap(k, (g.next() * (k + 1) as f64) as usize % (k + 1));
+        }
+        let mut parts: Vec<&[(u32, u32)]> = Vec::new();
+        let mut rest = &pairs[..];
+        while !rest.is_empty() {
+            let len = ((3000.0 * g.next()) as usize).min(rest.len());
+            let (part, tail) = rest.split_at(len);
+            parts.push(part);
+            rest = tail;
+        }
+        assert!(
+            want.len() > 4 * n / 2 && parts.len() > 8,
+            "a case worth testing"
+        );
+        for room in [Vec::new(), vec![(0, 0); 3 * want.len()]] {
+            let mut room = room;
+            let got = sort_by_first_ball(&mut room, &parts, n);
+            assert!(got == want, "sorted as by (i, j)");
         }
     }
 
