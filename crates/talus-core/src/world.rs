@@ -357,10 +357,17 @@ impl<D: Dim> World<D> {
         );
         let t4 = Instant::now();
         self.attach_registered_joints();
-        self.ref_pos.clone_from(&self.balls.pos);
-        let reach = (self.ref_pos.iter())
-            .flat_map(|x| (0..D::N).map(move |k| x.comp(k).abs()))
-            .fold(0.0, f64::max);
+        // In parallel: for a large model these are fresh pages (see above), whose faults
+        // cost more than the copy. The largest |coordinate| is the same in any order.
+        self.balls
+            .pos
+            .par_iter()
+            .with_min_len(4096)
+            .copied()
+            .collect_into_vec(&mut self.ref_pos);
+        let reach = (self.ref_pos.par_iter().with_min_len(4096))
+            .map(|x| (0..D::N).map(|k| x.comp(k).abs()).fold(0.0, f64::max))
+            .reduce(|| 0.0, f64::max);
         self.travel = Travel::at_rebuild(reach);
         for w in &mut self.walls {
             w.mark_rebuilt();

@@ -157,6 +157,30 @@ fn merge_walk_by(
     }
 }
 
+/// The first balls of each range that a rebuild's merge walks as one task.
+const MERGE_RANGE: usize = 1024;
+
+/// Where each of `nr` ranges of [`MERGE_RANGE`] first balls starts among the candidates
+/// `pairs` and among the old pairs (`old_first(a)`: the first old pair whose first ball is
+/// a or more), then the ends (`old_len` old pairs).
+fn merge_cuts(
+    pairs: &[(u32, u32)],
+    nr: usize,
+    old_first: impl Fn(u32) -> usize,
+    old_len: usize,
+) -> Vec<(usize, usize)> {
+    (0..=nr)
+        .map(|r| {
+            if r == nr {
+                (pairs.len(), old_len)
+            } else {
+                let a = (r * MERGE_RANGE) as u32;
+                (pairs.partition_point(|p| p.0 < a), old_first(a))
+            }
+        })
+        .collect()
+}
+
 /// The largest derived array of the pair list that a rebuild keeps for the next (see
 /// [`BallContacts::free_derived`]): the allocator's mmap threshold (set by the binary), below
 /// which its blocks come from the heap.
@@ -661,63 +685,40 @@ impl<D: Dim> BallContacts<D> {
     /// pairs that must persist (bonded) are kept even when they are no longer candidates.
     pub fn rebuild(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
         self.free_derived();
-        let compact = self.keep_only_history();
+        if self.extra.is_empty() {
+            self.rebuild_in_place(pairs, nballs);
+            return;
+        }
         // Both lists are sorted by (i, j). A first walk over each range of first balls counts
-        // its new pairs and the old ones that carry over. Where every old pair carries over,
-        // the new list is merged into the old lists' memory (`merge_carried`). Otherwise the
-        // ranges merge in parallel, each into its own part of new lists, in range order (the
-        // serial merge's result), cut by the counts so that the new lists are held once.
-        const RANGE: usize = 1024;
-        let nr = nballs.div_ceil(RANGE).max(1);
-        let cuts: Vec<(usize, usize)> = (0..=nr)
-            .map(|r| {
-                if r == nr {
-                    (pairs.len(), self.i.len())
-                } else {
-                    let a = (r * RANGE) as u32;
-                    (
-                        pairs.partition_point(|p| p.0 < a),
-                        self.i.partition_point(|&i| i < a),
-                    )
-                }
-            })
-            .collect();
+        // its new pairs; then the ranges merge in parallel, each into its own part of new
+        // lists, in range order (the serial merge's result), cut by the counts so that the
+        // new lists are held once.
+        let nr = nballs.div_ceil(MERGE_RANGE).max(1);
+        let cuts = merge_cuts(
+            &pairs,
+            nr,
+            |a| self.i.partition_point(|&i| i < a),
+            self.i.len(),
+        );
         let range = |r: usize| {
             let ((n0, o0), (n1, o1)) = (cuts[r], cuts[r + 1]);
             (&pairs[n0..n1], o0..o1)
         };
         let this = &*self;
-        let (lens, carried): (Vec<usize>, Vec<usize>) = (0..nr)
+        let lens: Vec<usize> = (0..nr)
             .into_par_iter()
             .map(|r| {
                 let (new, old) = range(r);
-                let (mut len, mut carried) = (0, 0);
-                this.merge_walk(new, old, |_, _, from| {
-                    len += 1;
-                    carried += from.is_some() as usize;
-                });
-                (len, carried)
+                let mut len = 0;
+                this.merge_walk(new, old, |_, _, _| len += 1);
+                len
             })
-            .unzip();
+            .collect();
         let total: usize = lens.iter().sum();
-        if compact && carried.iter().sum::<usize>() == self.i.len() {
-            // Every old pair carries into the new list (the usual case: the old list holds
-            // only touching and bonded pairs, and a touching pair is a candidate).
-            self.merge_carried(&lens, range);
-            self.give_back(pairs);
-            self.build_csr(nballs);
-            return;
-        }
-        // The shrunk old lists give their spare memory back before the new ones are made.
-        for v in [&mut self.i, &mut self.j] {
-            v.shrink_to_fit();
-        }
-        self.hist.shrink_to_fit();
-        let dense = !self.extra.is_empty();
         let mut ni = Vec::with_capacity(total);
         let mut nj = Vec::with_capacity(total);
         let mut nh = Vec::with_capacity(total);
-        let mut nx = Vec::with_capacity(if dense { total } else { 0 });
+        let mut nx = Vec::with_capacity(total);
         let mut ns = std::mem::take(&mut self.state);
         ns.clear();
         ns.reserve(total);
@@ -727,7 +728,7 @@ impl<D: Dim> BallContacts<D> {
             range,
             |o| pair_key(this.i[o], this.j[o]),
             |o| this.hist[o],
-            dense.then_some(|o: usize| this.extra[o]),
+            Some(|o: usize| this.extra[o]),
             (&mut ni, &mut nj, &mut nh, &mut ns, &mut nx),
         );
         self.i = ni;
@@ -739,72 +740,87 @@ impl<D: Dim> BallContacts<D> {
         self.build_csr(nballs);
     }
 
-    /// The candidates' memory, spent by the merge, back to the working memory.
-    fn give_back(&mut self, mut pairs: Vec<(u32, u32)>) {
-        emptied(&mut pairs);
-        self.room.pairs = pairs;
-    }
-
-    /// Free the slots, their index and the pair states, which a rebuild makes from scratch:
-    /// called before the pair search too, so that neither the search nor the merge (where
-    /// the memory peak of a rebuild is) holds them. Only a rebuild may follow.
-    ///
-    /// An array no larger than [`KEEP_BYTES`] keeps its memory for the next: the allocator
-    /// serves such blocks from its heap, and one freed there is given back and faulted in
-    /// afresh by the next rebuild (flow20k: about 540 page faults per rebuild, most of the
-    /// slot index's time). Larger ones, which hold the memory peak up, are freed.
-    /// Drop the rebuilds' working memory: the room and the carried pairs' copies.
-    pub(crate) fn free_room(&mut self) {
-        self.room = Room::default();
-        self.carried_keys = Vec::new();
-        self.carried_hist = Vec::new();
-    }
-
-    pub(crate) fn free_derived(&mut self) {
-        emptied(&mut self.out);
-        emptied(&mut self.xslot);
-        emptied(&mut self.state);
-    }
-
-    /// Shrink the list to the pairs whose history is not the default, bit for bit (touching,
-    /// sliding or bonded ones), when no pair stores a cold record: the merge gives every
-    /// other new pair the default anyway. Order is kept, and so is the lists' memory, which
-    /// [`BallContacts::merge_carried`] writes the new list into. Returns whether it shrank.
-    fn keep_only_history(&mut self) -> bool {
-        if !self.extra.is_empty() {
-            return false;
-        }
-        let mut w = 0;
-        for k in 0..self.i.len() {
-            if !self.hist[k].is_untouched() {
-                self.i[w] = self.i[k];
-                self.j[w] = self.j[k];
-                self.hist[w] = self.hist[k];
-                w += 1;
-            }
-        }
-        self.i.truncate(w);
-        self.j.truncate(w);
-        self.hist.truncate(w);
-        true
-    }
-
-    /// The merge where every old pair carries into the new list (the old list is compact:
-    /// the pairs with a history): the old pairs are copied aside, and the new list, of
-    /// `lens[r]` pairs for each range r of first balls (its candidates `range(r).0`, its old
-    /// pairs `range(r).1`), is written into the old lists' memory (pages that are already the
-    /// process's, rather than fresh ones, each of which costs a page fault), the ranges in
-    /// parallel. The same list as [`BallContacts::merge_walk`] gives.
-    fn merge_carried<'p>(
-        &mut self,
-        lens: &[usize],
-        range: impl Fn(usize) -> (&'p [(u32, u32)], std::ops::Range<usize>) + Sync,
-    ) {
+    /// [`BallContacts::rebuild`] where no pair stores a cold record: the old pairs whose
+    /// history is not the default, bit for bit (touching, sliding or bonded ones: the merge
+    /// gives every other new pair the default anyway), are copied aside, chunks of the old
+    /// list in parallel; then the new list is written into the old lists' memory (pages
+    /// that are already the process's, rather than fresh ones, each of which costs a page
+    /// fault), ranges of first balls in parallel, each at its place found by a first walk
+    /// that counts its pairs.
+    fn rebuild_in_place(&mut self, pairs: Vec<(u32, u32)>, nballs: usize) {
         let mut keys = std::mem::take(&mut self.carried_keys);
         let mut hist = std::mem::take(&mut self.carried_hist);
-        keys.clear();
-        keys.extend(self.i.iter().zip(&self.j).map(|(&i, &j)| pair_key(i, j)));
-        hist.clone_from(&self.hist);
+        {
+            // Each chunk of the old list first moves its kept pairs to its front, then they
+            // are copied aside at their places, the chunks in parallel both times.
+            const CHUNK: usize = 16384;
+            let counts: Vec<usize> = (self.i.par_chunks_mut(CHUNK))
+                .zip(self.j.par_chunks_mut(CHUNK))
+                .zip(self.hist.par_chunks_mut(CHUNK))
+                .map(|((ci, cj), ch)| {
+                    let mut w = 0;
+                    for k in 0..ci.len() {
+                        if !ch[k].is_untouched() {
+                            (ci[w], cj[w], ch[w]) = (ci[k], cj[k], ch[k]);
+                            w += 1;
+                        }
+                    }
+                    w
+                })
+                .collect();
+            let total: usize = counts.iter().sum();
+            keys.clear();
+            hist.clear();
+            keys.reserve_exact(total);
+            hist.reserve_exact(total);
+            let mut parts = Vec::with_capacity(counts.len());
+            let (mut rk, mut rh) = (
+                &mut keys.spare_capacity_mut()[..total],
+                &mut hist.spare_capacity_mut()[..total],
+            );
+            for (c, &len) in counts.iter().enumerate() {
+                let (pk, tk) = rk.split_at_mut(len);
+                let (ph, th) = rh.split_at_mut(len);
+                parts.push((c * CHUNK, pk, ph));
+                (rk, rh) = (tk, th);
+            }
+            let old = &*self;
+            parts.into_par_iter().for_each(|(k0, pk, ph)| {
+                for w in 0..pk.len() {
+                    let k = k0 + w;
+                    pk[w].write(pair_key(old.i[k], old.j[k]));
+                    ph[w].write(old.hist[k]);
+                }
+            });
+            // SAFETY: the parts cover 0..total (the counts sum to it), and each wrote all
+            // its entries.
+            unsafe {
+                keys.set_len(total);
+                hist.set_len(total);
+            }
+        }
+        let nr = nballs.div_ceil(MERGE_RANGE).max(1);
+        let cuts = merge_cuts(
+            &pairs,
+            nr,
+            |a| keys.partition_point(|&k| k < pair_key(a, 0)),
+            keys.len(),
+        );
+        let range = |r: usize| {
+            let ((n0, o0), (n1, o1)) = (cuts[r], cuts[r + 1]);
+            (&pairs[n0..n1], o0..o1)
+        };
+        let (keys_ref, hist_ref) = (&keys, &hist);
+        let lens: Vec<usize> = (0..nr)
+            .into_par_iter()
+            .map(|r| {
+                let (new, old) = range(r);
+                let mut len = 0;
+                let bonded = |o: usize| hist_ref[o].is_bonded();
+                merge_walk_by(new, old, |o| keys_ref[o], bonded, |_, _, _| len += 1);
+                len
+            })
+            .collect();
         // The lists' memory, emptied: every entry of the new list is written once into it.
         let mut state = std::mem::take(&mut self.state);
         for v in [&mut self.i, &mut self.j] {
@@ -812,9 +828,8 @@ impl<D: Dim> BallContacts<D> {
         }
         self.hist.clear();
         state.clear();
-        let (keys_ref, hist_ref) = (&keys, &hist);
         write_merge(
-            lens,
+            &lens,
             range,
             |o| keys_ref[o],
             |o| hist_ref[o],
@@ -832,6 +847,35 @@ impl<D: Dim> BallContacts<D> {
         emptied(&mut hist);
         self.carried_keys = keys;
         self.carried_hist = hist;
+        self.give_back(pairs);
+        self.build_csr(nballs);
+    }
+
+    /// The candidates' memory, spent by the merge, back to the working memory.
+    fn give_back(&mut self, mut pairs: Vec<(u32, u32)>) {
+        emptied(&mut pairs);
+        self.room.pairs = pairs;
+    }
+
+    /// Drop the rebuilds' working memory: the room and the carried pairs' copies.
+    pub(crate) fn free_room(&mut self) {
+        self.room = Room::default();
+        self.carried_keys = Vec::new();
+        self.carried_hist = Vec::new();
+    }
+
+    /// Free the slots, their index and the pair states, which a rebuild makes from scratch:
+    /// called before the pair search too, so that neither the search nor the merge (where
+    /// the memory peak of a rebuild is) holds them. Only a rebuild may follow.
+    ///
+    /// An array no larger than [`KEEP_BYTES`] keeps its memory for the next: the allocator
+    /// serves such blocks from its heap, and one freed there is given back and faulted in
+    /// afresh by the next rebuild (flow20k: about 540 page faults per rebuild, most of the
+    /// slot index's time). Larger ones, which hold the memory peak up, are freed.
+    pub(crate) fn free_derived(&mut self) {
+        emptied(&mut self.out);
+        emptied(&mut self.xslot);
+        emptied(&mut self.state);
     }
 
     /// Walk new candidate pairs and the old pairs `old` (both sorted, covering the same range
@@ -1494,12 +1538,13 @@ mod tests {
         assert_eq!((&part.xstart, &part.xslot), (&full.xstart, &full.xslot));
     }
 
-    /// The usual rebuild, where every old pair with a history is a candidate again or bonded,
-    /// merges into the old lists' memory, by ranges in parallel: the same list, histories
-    /// and pair states as the merge into new lists, and the old lists' own memory is kept.
-    /// (20 000 balls: twenty ranges, each with bonded old pairs that are no candidates.)
+    /// A rebuild merges into the old lists' memory, by ranges in parallel, whether every old
+    /// pair with a history is a candidate again or bonded (the usual case) or a touching one
+    /// is no longer a candidate, which it drops: the same list, histories and pair states
+    /// either way, and the old lists' own memory is kept. (20 000 balls: twenty ranges,
+    /// each with bonded old pairs that are no candidates.)
     #[test]
-    fn rebuild_into_the_old_lists_matches_the_merge_into_new_lists() {
+    fn rebuild_into_the_old_lists_drops_a_stray_touching_pair() {
         use crate::contact::law::{ACTIVE, BONDED};
         let n = 20_000u32;
         let mut s = 41u64;
@@ -1508,7 +1553,7 @@ mod tests {
             random_pairs(&mut s, n, 60_000),
         );
         let newset: std::collections::HashSet<_> = new.iter().copied().collect();
-        let make = |in_place: bool| {
+        let make = |usual: bool| {
             let mut c = BallContacts::<D3>::default();
             c.rebuild(old.clone(), n as usize);
             let outside = (0..c.len())
@@ -1517,10 +1562,10 @@ mod tests {
             for k in 0..c.len() {
                 let p = (c.i[k], c.j[k]);
                 // Touching pairs are candidates again; bonded ones may be anything. Without
-                // `in_place`, one touching pair is not a candidate: the merge into new lists.
+                // `usual`, one touching pair is not a candidate.
                 let touching = newset.contains(&p) && k % 3 != 0;
                 let bonded = k % 11 == 0;
-                let stray = !in_place && k == outside;
+                let stray = !usual && k == outside;
                 if touching || bonded || stray {
                     c.hist[k] = ContactHistory {
                         fs: DVec3::new(k as f64, -1.0, 0.5),
@@ -1534,8 +1579,9 @@ mod tests {
         };
         let (a, cap) = make(true);
         assert!(a.hist.capacity() >= cap, "the old lists' memory is reused");
-        let (b, _) = make(false);
-        // b's stray old pair is dropped by the merge into new lists, so both lists agree.
+        let (b, cap) = make(false);
+        assert!(b.hist.capacity() >= cap, "the old lists' memory is reused");
+        // b's stray old pair is dropped by the merge, so both lists agree.
         let key = |c: &BallContacts<D3>, k: usize| (c.i[k], c.j[k]);
         let row = |c: &BallContacts<D3>, k: usize| {
             let h = c.hist[k];
