@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One benchmark sitting: talus (and optionally an earlier talus build) interleaved with LAMMPS
-# and LIGGGHTS on the peers' column-collapse cases, round after round, so that the machine's
-# changes of speed fall on every code alike. Prints the Markdown table of BENCHMARKS.md.
+# and LIGGGHTS on the peers' column-collapse cases, round after round (each round over every
+# case), so that the machine's changes of speed fall on every code alike. Prints the Markdown
+# table of BENCHMARKS.md.
 #
 # usage: bash bench/sitting.sh OUT TALUS [TALUS_BEFORE]
 #   OUT           a new folder for the raw outputs (one file per run) and the sitting's log
@@ -30,12 +31,16 @@ if [ -n "${CALM_NS:-}" ]; then
   done
 fi
 echo "$(date -u +%T) start" >> "$out/log"
-for c in col20k flow20k box20k col100k flow100k box100k; do
-  steps=$s20; rounds=$r20
-  case $c in *100k) steps=$s100; rounds=$r100;; esac
-  walls=(); case $c in box20k) walls=(--side-walls 0.110);; box100k) walls=(--side-walls 0.180);; esac
-  for t in 1 2; do
-    for r in $(seq "$rounds"); do
+# Rounds outermost: a case's rounds lie minutes apart, so that a slow stretch of a shared
+# host (seen to last tens of seconds, hitting one code and not another) falls on one round of
+# several cases rather than on every round of one.
+for r in $(seq "$(( r20 > r100 ? r20 : r100 ))"); do
+  for c in col20k flow20k box20k col100k flow100k box100k; do
+    steps=$s20; rounds=$r20
+    case $c in *100k) steps=$s100; rounds=$r100;; esac
+    [ "$r" -le "$rounds" ] || continue
+    walls=(); case $c in box20k) walls=(--side-walls 0.110);; box100k) walls=(--side-walls 0.180);; esac
+    for t in 1 2; do
       if [ -n "$before" ]; then
         "$before" bench collapse --input "$peers/data/$c.xyz" --steps "$steps" --threads "$t" "${walls[@]}" > "$out/base-$c-$t-$r.txt" 2>&1
       fi
