@@ -237,23 +237,14 @@ fn write_merge<'p, D: Dim>(
     os.reserve(total);
     ox.reserve(nx);
     {
-        let mut parts = Vec::with_capacity(lens.len());
-        let (mut ri, mut rj, mut rh, mut rs, mut rx) = (
-            &mut oi.spare_capacity_mut()[..total],
-            &mut oj.spare_capacity_mut()[..total],
-            &mut oh.spare_capacity_mut()[..total],
-            &mut os.spare_capacity_mut()[..total],
-            &mut ox.spare_capacity_mut()[..nx],
+        let lens_x = lens.iter().map(|&len| if nx > 0 { len } else { 0 });
+        let parts = (
+            cut(&mut oi.spare_capacity_mut()[..total], lens.iter().copied()),
+            cut(&mut oj.spare_capacity_mut()[..total], lens.iter().copied()),
+            cut(&mut oh.spare_capacity_mut()[..total], lens.iter().copied()),
+            cut(&mut os.spare_capacity_mut()[..total], lens.iter().copied()),
+            cut(&mut ox.spare_capacity_mut()[..nx], lens_x),
         );
-        for &len in lens {
-            let (pi, ti) = ri.split_at_mut(len);
-            let (pj, tj) = rj.split_at_mut(len);
-            let (ph, th) = rh.split_at_mut(len);
-            let (ps, ts) = rs.split_at_mut(len);
-            let (px, tx) = rx.split_at_mut(if nx > 0 { len } else { 0 });
-            parts.push((pi, pj, ph, ps, px));
-            (ri, rj, rh, rs, rx) = (ti, tj, th, ts, tx);
-        }
         let (key, hist, extra) = (&key, &hist, &extra);
         parts
             .into_par_iter()
@@ -286,6 +277,18 @@ fn write_merge<'p, D: Dim>(
         os.set_len(total);
         ox.set_len(nx);
     }
+}
+
+/// `s` cut into consecutive parts of the given lengths (which sum to at most its length),
+/// for tasks that each write one part.
+fn cut<T>(mut s: &mut [T], lens: impl IntoIterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut parts = Vec::new();
+    for len in lens {
+        let (part, rest) = std::mem::take(&mut s).split_at_mut(len);
+        parts.push(part);
+        s = rest;
+    }
+    parts
 }
 
 /// A rebuild's working arrays, lent from one rebuild to the next where small (see
@@ -608,14 +611,9 @@ fn sort_by_first_ball(
     }
     // SAFETY: the parts' places cover 0..total (their counts sum to it), each written.
     unsafe { pairs.set_len(total) };
-    let mut slices = Vec::with_capacity(ranges);
-    let mut rest = &mut pairs[..];
-    for r in 0..ranges {
-        let (range, tail) = rest.split_at_mut(first[r + 1] - first[r]);
-        slices.push((r * SORT_BALLS, range));
-        rest = tail;
-    }
-    slices.into_par_iter().for_each(|(b0, range)| {
+    let slices = cut(&mut pairs[..], first.windows(2).map(|w| w[1] - w[0]));
+    slices.into_par_iter().enumerate().for_each(|(r, range)| {
+        let b0 = r * SORT_BALLS;
         let mut start = vec![0u32; SORT_BALLS + 1];
         for p in range.iter() {
             start[p.0 as usize - b0 + 1] += 1;
@@ -773,21 +771,20 @@ impl<D: Dim> BallContacts<D> {
             hist.clear();
             keys.reserve_exact(total);
             hist.reserve_exact(total);
-            let mut parts = Vec::with_capacity(counts.len());
-            let (mut rk, mut rh) = (
-                &mut keys.spare_capacity_mut()[..total],
-                &mut hist.spare_capacity_mut()[..total],
+            let parts = (
+                cut(
+                    &mut keys.spare_capacity_mut()[..total],
+                    counts.iter().copied(),
+                ),
+                cut(
+                    &mut hist.spare_capacity_mut()[..total],
+                    counts.iter().copied(),
+                ),
             );
-            for (c, &len) in counts.iter().enumerate() {
-                let (pk, tk) = rk.split_at_mut(len);
-                let (ph, th) = rh.split_at_mut(len);
-                parts.push((c * CHUNK, pk, ph));
-                (rk, rh) = (tk, th);
-            }
             let old = &*self;
-            parts.into_par_iter().for_each(|(k0, pk, ph)| {
+            parts.into_par_iter().enumerate().for_each(|(c, (pk, ph))| {
                 for w in 0..pk.len() {
-                    let k = k0 + w;
+                    let k = c * CHUNK + w;
                     pk[w].write(pair_key(old.i[k], old.j[k]));
                     ph[w].write(old.hist[k]);
                 }
